@@ -1,0 +1,1 @@
+"""audio_vla_core."""

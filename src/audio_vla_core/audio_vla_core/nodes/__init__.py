@@ -1,0 +1,1 @@
+"""Executables of audio_vla_core: one node per module."""

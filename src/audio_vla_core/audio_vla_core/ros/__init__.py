@@ -1,0 +1,1 @@
+"""ROS adapters shared by the nodes of every package: node start-up and parameters."""
