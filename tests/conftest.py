@@ -1,4 +1,5 @@
 """Fixtures shared by every test: an isolated ROS graph, managed child processes, a probe node."""
+
 from __future__ import annotations
 
 import os

@@ -2,6 +2,7 @@
 
 Both an ament_python package (colcon) and a plain pip package (``pip install -e``).
 """
+
 from glob import glob
 
 from setuptools import find_packages, setup

@@ -2,6 +2,7 @@
 
 Both an ament_python package (colcon) and a plain pip package (``pip install -e``).
 """
+
 from setuptools import find_packages, setup
 
 PACKAGE = "contact_mic"

@@ -1,4 +1,5 @@
 """An rclpy node inside the test process, on the test's private ROS domain."""
+
 from __future__ import annotations
 
 import threading

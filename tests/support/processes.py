@@ -1,4 +1,5 @@
 """Child processes for tests: own process group, output captured to a file, killed at teardown."""
+
 from __future__ import annotations
 
 import os
@@ -31,7 +32,8 @@ class ManagedProcess:
         return self.popen.pid
 
     def output(self) -> str:
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         return self.log_path.read_text(errors="replace")
 
     def poll(self) -> int | None:

@@ -1,4 +1,5 @@
 """The packaged Fast DDS profile, and applying it to this process before rclpy starts."""
+
 from __future__ import annotations
 
 import os

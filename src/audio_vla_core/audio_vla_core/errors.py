@@ -1,4 +1,5 @@
 """Errors of audio_vla_core; every user-facing failure is one of these, printed as one line."""
+
 from __future__ import annotations
 
 

@@ -5,6 +5,7 @@ files and ``-p`` overrides are type-checked here (an int where a float is wanted
 and an override naming no field is an error, so a typo in a params file is caught instead of
 silently ignored.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -31,8 +32,15 @@ def _coerce(value: Any, kind: Any, where: str) -> Any:
     if origin in (list, tuple):
         item = typing.get_args(kind)[0]
         if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{where} must be a list of {_SCALARS[item][2:]}s, got {value!r}")
-        items = [_coerce(v, item, f"{where}[{i}]") for i, v in enumerate(value)]
+            raise ConfigError(
+                f"{where} must be a list of {_SCALARS[item].split(' ', 1)[1]}s, got {value!r}"
+            )
+        try:
+            items = [_coerce(v, item, where) for v in value]
+        except ConfigError:
+            raise ConfigError(
+                f"{where} must be a list of {_SCALARS[item].split(' ', 1)[1]}s, got {list(value)!r}"
+            ) from None
         return tuple(items) if origin is tuple else items
     if kind is float and isinstance(value, int) and not isinstance(value, bool):
         return float(value)

@@ -1,0 +1,61 @@
+"""ROS 2 launch support for full ROS installs: ``ros2 launch`` on ros2_ws/launch/*.launch.py.
+
+Each ``PROFILE.launch.py`` reads ``PROFILE.yaml`` through this module, so the YAML profile stays
+the one source of truth for both launchers. ``launch`` and ``launch_ros`` are not on PyPI, so
+this path runs only on a full ROS 2 Jazzy install; `node_action_arguments` (pure) is what the
+tests check here.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from audio_vla_core.dds import DEFAULT_PROFILE, PROFILE_ENV
+from audio_vla_core.launch.profile import NodeSpec, Profile, load_profile
+
+
+def node_action_arguments(spec: NodeSpec) -> dict[str, Any]:
+    """Keyword arguments of ``launch_ros.actions.Node`` for one profile entry."""
+    return {
+        "package": spec.package,
+        "executable": spec.executable,
+        "name": spec.name,
+        "namespace": spec.namespace,
+        "parameters": [dict(spec.parameters)],
+        "remappings": list(spec.remappings.items()),
+        "arguments": list(spec.args),
+        "ros_arguments": ["--log-level", spec.log_level],
+        "respawn": spec.respawn,
+        "respawn_delay": spec.respawn_delay,
+        "additional_env": dict(spec.environment),
+        "output": "screen",
+    }
+
+
+def profile_defaults(profile: Profile) -> dict[str, str]:
+    """Environment defaults the launch file sets when the caller has not: the profile's own
+    entries and the packaged DDS profile."""
+    return {PROFILE_ENV: str(DEFAULT_PROFILE), **profile.environment}
+
+
+def generate_profile_launch(launch_file: str) -> Any:
+    """The LaunchDescription for the profile YAML beside ``launch_file``."""
+    import os
+
+    from launch import LaunchDescription
+    from launch.actions import SetEnvironmentVariable
+    from launch_ros.actions import Node
+
+    path = Path(launch_file)
+    profile = load_profile(
+        str(path.with_name(path.name.removesuffix(".launch.py") + ".yaml")),
+        workspace=path.parent.parent,
+    )
+    actions: list[Any] = [
+        SetEnvironmentVariable(key, value)
+        for key, value in profile_defaults(profile).items()
+        if key not in os.environ
+    ]
+    actions += [Node(**node_action_arguments(spec)) for spec in profile.nodes]
+    return LaunchDescription(actions)
