@@ -15,7 +15,7 @@ demo: setup
 	@$(VENV)/bin/audio-vla up smoke --duration 10
 
 lint: setup
-	@$(VENV)/bin/ruff check src tests bench tools
+	@$(VENV)/bin/ruff check src tests tools $(wildcard bench)
 
 test: setup lint
 	@$(PY) -m pytest

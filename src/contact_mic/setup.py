@@ -1,4 +1,4 @@
-"""contact_mic: Piezo contact-microphone capture node (sounddevice / PortAudio) publishing AudioChunk.
+"""contact_mic: Piezo contact-microphone capture node (sounddevice / PortAudio).
 
 Both an ament_python package (colcon) and a plain pip package (``pip install -e``).
 """
@@ -17,7 +17,7 @@ setup(
     ],
     python_requires=">=3.10",
     zip_safe=False,
-    description="Piezo contact-microphone capture node (sounddevice / PortAudio) publishing AudioChunk.",
+    description="Piezo contact-microphone capture node (sounddevice / PortAudio).",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -1,7 +1,8 @@
-"""piper_driver: AgileX Piper CAN protocol, driver node with chunk executor, teleop observer and CAN-level simulator.
+"""piper_driver: AgileX Piper CAN driver, chunk executor, teleop observer and simulator.
 
 Both an ament_python package (colcon) and a plain pip package (``pip install -e``).
 """
+
 from setuptools import find_packages, setup
 
 PACKAGE = "piper_driver"
@@ -16,7 +17,7 @@ setup(
     ],
     python_requires=">=3.10",
     zip_safe=False,
-    description="AgileX Piper CAN protocol, driver node with chunk executor, teleop observer and CAN-level simulator.",
+    description="AgileX Piper CAN driver, chunk executor, teleop observer and simulator.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
