@@ -10,10 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
 from rclpy.time import Duration
 from sensor_msgs.msg import Image
 
+from audio_vla_core.ros import qos
 from audio_vla_core.ros.conversions import audio_to_msg, image_to_msg
 from audio_vla_core.ros.params import declare_config
 from audio_vla_core.ros.runtime import node_main
@@ -55,8 +55,8 @@ class SignalGeneratorNode(Node):
         super().__init__("signal_generator")
         self.config = declare_config(self, SignalGeneratorConfig)
         c = self.config
-        self._image_pub = self.create_publisher(Image, c.image_topic, qos_profile_sensor_data)
-        self._audio_pub = self.create_publisher(AudioChunk, c.audio_topic, qos_profile_sensor_data)
+        self._image_pub = self.create_publisher(Image, c.image_topic, qos.IMAGE)
+        self._audio_pub = self.create_publisher(AudioChunk, c.audio_topic, qos.AUDIO)
         self._frame = 0
         self._first_frame = 0
         self._audio_start = self.get_clock().now()

@@ -16,6 +16,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 
+from audio_vla_core.ros import qos
 from audio_vla_core.ros.message_types import message_class
 from audio_vla_core.ros.params import declare_config
 from audio_vla_core.ros.runtime import node_main
@@ -56,7 +57,7 @@ class TopicMonitorNode(Node):
         self._types: dict[str, str] = {}
         self._start = time.monotonic()
         self._all_seen_after: float | None = None
-        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
         self.create_timer(0.2, self._discover)
         self.create_timer(c.report_period, self._report)
 

@@ -1,0 +1,41 @@
+"""Configuration of the contact-microphone node (one ROS parameter per field)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class ContactMicConfig:
+    # Input device: an index, or a case-insensitive substring of its name ("" = default input).
+    device: str = ""
+    sample_rate: int = 44100
+    channels: int = 2
+    # One chunk per control step: sample_rate / step_hz frames (1764 at 44.1 kHz, 25 Hz).
+    step_hz: float = 25.0
+    # A WAV/FLAC file to publish instead of a device ("" = capture from the device).
+    file: str = ""
+    # File source: pace chunks in real time (true) or publish as fast as possible (false).
+    realtime: bool = True
+    loop: bool = False
+    topic: str = "/contact_mic/audio"
+    frame_id: str = "contact_mic"
+    # Device source: no chunk for this long means the device is gone; it is then reopened.
+    stall_timeout: float = 0.5
+    reopen_backoff_max: float = 5.0
+    diagnostics_period: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.sample_rate <= 0 or self.channels <= 0 or self.step_hz <= 0:
+            raise ValueError("sample_rate, channels and step_hz must be > 0")
+        if (self.sample_rate / self.step_hz) % 1:
+            raise ValueError(
+                f"sample_rate {self.sample_rate} Hz is not a whole number of frames per "
+                f"{self.step_hz:g} Hz step"
+            )
+        if self.stall_timeout <= 1.0 / self.step_hz:
+            raise ValueError(f"stall_timeout must exceed one step ({1.0 / self.step_hz:.3f} s)")
+
+    @property
+    def block_frames(self) -> int:
+        return int(self.sample_rate / self.step_hz)

@@ -1,0 +1,1 @@
+"""Executables of contact_mic."""
