@@ -50,10 +50,16 @@ class GraphProbe:
             self._executor.spin_once(timeout_sec=0.05)
 
     def subscribe(
-        self, msg_type: type, topic: str, qos: QoSProfile = qos_profile_sensor_data
+        self,
+        msg_type: type,
+        topic: str,
+        qos: QoSProfile = qos_profile_sensor_data,
+        raw: bool = False,
     ) -> Received:
+        """``raw=True`` keeps the serialized bytes (no conversion to Python objects per message);
+        decode them with ``rclpy.serialization.deserialize_message``."""
         received = Received()
-        self.node.create_subscription(msg_type, topic, received.add, qos)
+        self.node.create_subscription(msg_type, topic, received.add, qos, raw=raw)
         return received
 
     def call(self, srv_type: type, name: str, request: Any, timeout: float = 5.0) -> Any:
