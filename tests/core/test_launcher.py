@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Image
 
 from audio_vla_core.ros.conversions import msg_to_audio, msg_to_image
@@ -61,8 +63,10 @@ def up(spawn, profile: Path, *extra: str):
 
 def test_smoke_profile_carries_image_and_audio_across_processes(spawn, probe, tmp_path):
     profile = unique_profile(tmp_path, "smoke")
-    images = probe.subscribe(Image, "/cameras/third_person/image_raw")
-    chunks = probe.subscribe(AudioChunk, "/contact_mic/audio")
+    # Room for bursts: on a loaded machine this process may miss a few frame periods.
+    deep = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
+    images = probe.subscribe(Image, "/cameras/third_person/image_raw", deep, raw=True)
+    chunks = probe.subscribe(AudioChunk, "/contact_mic/audio", deep)
     t0 = time.monotonic()
     launcher = up(spawn, profile)
     wait_for(
@@ -76,11 +80,12 @@ def test_smoke_profile_carries_image_and_audio_across_processes(spawn, probe, tm
     n_img, n_aud = len(images), len(chunks)
 
     # Content: every image equals the pattern of its burned-in counter; audio equals the tone.
-    for msg in images.messages[:n_img]:
+    image_msgs = [deserialize_message(m, Image) for m in images.messages[:n_img]]
+    for msg in image_msgs:
         assert (msg.height, msg.width, msg.encoding, msg.step) == (480, 640, "rgb8", 1920)
         image = msg_to_image(msg)
         np.testing.assert_array_equal(image, pattern_image(read_counter(image)))
-    counters = [read_counter(msg_to_image(m)) for m in images.messages[:n_img]]
+    counters = [read_counter(msg_to_image(m)) for m in image_msgs]
     assert np.all(np.diff(counters) == 1), "images lost or reordered between processes"
     firsts = []
     for msg in chunks.messages[:n_aud]:
