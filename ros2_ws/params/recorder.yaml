@@ -1,0 +1,17 @@
+# recorder_node: serialized subscriptions -> one rosbag2 MCAP bag per episode.
+recorder:
+  ros__parameters:
+    topics:
+      - /cameras/third_person/image_raw
+      - /cameras/wrist/image_raw
+      - /contact_mic/audio
+      - /piper/joint_states
+      - /teleop/leader_joint_states
+      - /tcr/score
+    output_dir: bags            # episodes go to <output_dir>/<task>/<YYYY-MM-DD>/<episode_id>/
+    compression: zstd           # zstd | lz4 | none (per MCAP chunk)
+    chunk_size: 4194304         # bytes per MCAP chunk before it is compressed and written
+    flush_period: 1.0           # s; at most this much is lost if the recorder is killed
+    min_free_gb: 1.0            # refuse to start below this; stop the episode if it gets there
+    queue_limit_mb: 512         # messages waiting for the disk beyond this are dropped (counted)
+    diagnostics_period: 1.0

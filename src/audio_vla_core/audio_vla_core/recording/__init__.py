@@ -1,0 +1,1 @@
+"""Episode recording to rosbag2-compatible MCAP, crash recovery and bag inspection."""
