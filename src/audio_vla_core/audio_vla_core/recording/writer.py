@@ -137,8 +137,7 @@ class EpisodeWriter:
         )
         record.count += 1
         self.bytes_written += len(data)
-        if self._start_ns is None:
-            self._start_ns = log_time_ns
+        self._start_ns = log_time_ns if self._start_ns is None else min(self._start_ns, log_time_ns)
         self._end_ns = max(self._end_ns, log_time_ns)
         now = time.monotonic()
         if now - self._last_flush >= self.options.flush_period_s:
