@@ -44,9 +44,8 @@ def children(pid: int) -> list[int]:
 
 
 def baseline(seconds: float) -> np.ndarray:
-    """Latency of a bare PortAudio callback: system time at the callback minus the capture time
-    of the block's last frame, by the same clock mapping the node uses. Runs in a child process:
-    PortAudio's JACK client stays registered in a process after its stream closes."""
+    """Latency of a bare PortAudio callback, measured in a child process (PortAudio's JACK
+    client stays registered in a process after its stream closes)."""
     out = subprocess.run(
         [sys.executable, __file__, "--baseline-child", str(seconds)],
         capture_output=True,
@@ -57,18 +56,14 @@ def baseline(seconds: float) -> np.ndarray:
 
 
 def baseline_child(seconds: float) -> list[float]:
+    """In PortAudio's own stream clock: callback time minus the ADC time of the block's last
+    frame, i.e. what the sound server adds before any code of ours runs."""
     import sounddevice as sd
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "src" / "contact_mic"))
-    from contact_mic.blocks import BlockStamper
-
-    stamper = BlockStamper(SR)
     latencies = []
 
     def on_block(indata, frames, t, status):
-        now = time.time_ns()
-        timing = stamper.block(frames, t.inputBufferAdcTime, t.currentTime, now, False)
-        latencies.append((now - timing.stamp_ns - frames * 10**9 // SR) / 1e6)
+        latencies.append((t.currentTime - t.inputBufferAdcTime - frames / SR) * 1e3)
 
     with sd.InputStream(
         device="system",
@@ -79,7 +74,7 @@ def baseline_child(seconds: float) -> list[float]:
         callback=on_block,
     ):
         time.sleep(seconds)
-    return latencies[25:]  # past the clock mapping's first second
+    return latencies
 
 
 def measure_node(seconds: float) -> dict:
