@@ -99,7 +99,7 @@ def frames_lost(folder: Path) -> tuple[dict[str, int], float]:
     return lost, total
 
 
-def run_recorder(kind: str, seconds: float, out: Path, env: dict) -> dict:
+def run_recorder(kind: str, seconds: float, out: Path, env: dict, compression: str) -> dict:
     if kind == "recorder_node":
         proc = subprocess.Popen(
             [
@@ -107,6 +107,8 @@ def run_recorder(kind: str, seconds: float, out: Path, env: dict) -> dict:
                 "--ros-args",
                 "-p",
                 f"output_dir:={out}",
+                "-p",
+                f"compression:={compression}",
                 "-p",
                 "topics:=[/cameras/third_person/image_raw, /cameras/wrist/image_raw, "
                 "/contact_mic/audio, /piper/joint_states]",
@@ -153,6 +155,7 @@ def run_recorder(kind: str, seconds: float, out: Path, env: dict) -> dict:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seconds", type=float, default=20.0)
+    p.add_argument("--compression", default="zstd", help="recorder_node's: zstd, lz4 or none")
     args = p.parse_args()
     os.environ.update(
         ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(150 + os.getpid() % 50)
@@ -166,13 +169,16 @@ def main() -> None:
     try:
         with tempfile.TemporaryDirectory() as tmp:
             for kind in ("recorder_node", "naive"):
-                results[kind] = run_recorder(kind, args.seconds, Path(tmp) / kind, env)
+                results[kind] = run_recorder(
+                    kind, args.seconds, Path(tmp) / kind, env, args.compression
+                )
     finally:
         for proc in load:
             proc.send_signal(signal.SIGINT)
         for proc in load:
             proc.wait(timeout=10)
     print(f"\nrecording {args.seconds:g} s of 2 x 640x480 rgb8 @ 30 fps + audio + joints @ 200 Hz")
+    print(f"(recorder_node compression: {args.compression})")
     for kind, r in results.items():
         lost = ", ".join(f"{t.split('/')[2]} {n}" for t, n in r["lost"].items())
         print(
