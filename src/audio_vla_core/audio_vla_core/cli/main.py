@@ -18,6 +18,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "up": ("up", "start the nodes of a launch profile (ros2_ws/launch/PROFILE.yaml)"),
     "doctor": ("doctor", "check what works on this machine for a profile"),
     "model": ("model", "inspect model presets (parameters, FLOPs)"),
+    "record": ("record", "record teleoperated demonstrations, one bag per episode"),
     "bag": ("bag", "inspect, check and recover recorded bags"),
 }
 

@@ -130,9 +130,12 @@ class Supervisor:
             child.tail.append(line)
             self._emit(child.spec.name, line)
 
-    def run(self, duration: float | None = None) -> int:
-        """Start every node and supervise until a signal, ``duration`` or a fatal exit."""
-        previous = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    def run(self, duration: float | None = None, handle_signals: bool = True) -> int:
+        """Start every node and supervise until a signal, ``duration``, `request_stop` or a
+        fatal exit. Without ``handle_signals`` (a caller running this in a thread), the caller
+        turns its signals into `request_stop`."""
+        signals = (signal.SIGINT, signal.SIGTERM) if handle_signals else ()
+        previous = {s: signal.signal(s, self._on_signal) for s in signals}
         failed = False
         try:
             t0 = time.monotonic()
