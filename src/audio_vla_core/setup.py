@@ -28,6 +28,7 @@ setup(
             "audio-vla = audio_vla_core.cli.main:main",
             "camera_node = audio_vla_core.nodes.camera:main",
             "recorder_node = audio_vla_core.nodes.recorder:main",
+            "policy_node = audio_vla_core.nodes.policy:main",
             "signal_generator_node = audio_vla_core.nodes.signal_generator:main",
             "topic_monitor_node = audio_vla_core.nodes.topic_monitor:main",
         ],

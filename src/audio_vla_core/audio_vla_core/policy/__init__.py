@@ -1,0 +1,1 @@
+"""Running the policy on live streams: observation assembly, staleness, inference worker."""
