@@ -20,6 +20,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "model": ("model", "inspect model presets (parameters, FLOPs)"),
     "record": ("record", "record teleoperated demonstrations, one bag per episode"),
     "bag": ("bag", "inspect, check and recover recorded bags"),
+    "replay": ("replay", "publish a recorded bag into the running graph"),
 }
 
 

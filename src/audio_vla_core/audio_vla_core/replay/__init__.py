@@ -1,0 +1,1 @@
+"""Replaying recorded episodes into a running graph."""
