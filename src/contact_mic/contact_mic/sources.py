@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from audio_vla_core.resource import Resource
 from contact_mic.capture_worker import BLOCK, DATA, READY, RECORD
 from contact_mic.config import ContactMicConfig
 from contact_mic.errors import (
@@ -38,25 +39,10 @@ class CapturedBlock:
     lost_frames: int = 0  # frames lost just before this block (overflow or reopen)
 
 
-class AudioSource(abc.ABC):
-    """Context manager; ``close()`` is safe to call twice."""
-
-    def __enter__(self) -> AudioSource:
-        self.open()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    @abc.abstractmethod
-    def open(self) -> None: ...
-
+class AudioSource(Resource):
     @abc.abstractmethod
     def read(self, timeout: float) -> CapturedBlock | None:
         """The next block, or None if none arrived within ``timeout`` seconds."""
-
-    @abc.abstractmethod
-    def close(self) -> None: ...
 
     @property
     @abc.abstractmethod

@@ -16,6 +16,7 @@ import numpy as np
 
 from audio_vla_core.camera.config import CameraConfig
 from audio_vla_core.errors import AudioVlaError, ConfigError
+from audio_vla_core.resource import Resource
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 
@@ -24,30 +25,15 @@ class CameraError(AudioVlaError):
     """A camera could not be opened or stopped delivering."""
 
 
-class FrameSource(abc.ABC):
-    """Context manager; ``close()`` is safe to call twice."""
-
+class FrameSource(Resource):
     def __init__(self, config: CameraConfig) -> None:
         self.config = config
         self.dropped = 0
         self.finished = False
 
-    def __enter__(self) -> FrameSource:
-        self.open()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    @abc.abstractmethod
-    def open(self) -> None: ...
-
     @abc.abstractmethod
     def read(self) -> np.ndarray | None:
         """The next RGB frame (height x width x 3 uint8), or None if none came."""
-
-    @abc.abstractmethod
-    def close(self) -> None: ...
 
     @property
     @abc.abstractmethod

@@ -12,14 +12,14 @@ import threading
 import time
 
 import cv2
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from sensor_msgs.msg import CompressedImage, Image
 
 from audio_vla_core.camera.config import CameraConfig
 from audio_vla_core.camera.sources import DeviceSource, FrameSource, open_source
 from audio_vla_core.errors import AudioVlaError
-from audio_vla_core.ros import qos
+from audio_vla_core.ros import diagnostics, qos
 from audio_vla_core.ros.conversions import image_to_msg
 from audio_vla_core.ros.params import declare_config
 from audio_vla_core.ros.runtime import node_main
@@ -113,31 +113,25 @@ class CameraNode(Node):
         rate = self._period_frames / (now - self._last_report)
         self._period_frames, self._last_report = 0, now
         if self._source.finished:
-            level, message = DiagnosticStatus.OK, "end of file"
+            level, message = diagnostics.OK, "end of file"
         elif self._error:
-            level, message = DiagnosticStatus.ERROR, self._error
+            level, message = diagnostics.ERROR, self._error
         elif self.config.fps and rate < 0.9 * self.config.fps:
-            level, message = DiagnosticStatus.WARN, "rate low"
+            level, message = diagnostics.WARN, "rate low"
         else:
-            level, message = DiagnosticStatus.OK, "ok"
+            level, message = diagnostics.OK, "ok"
         values = {
             "rate_hz": f"{rate:.2f}",
             "frames": str(self._frames),
             "dropped": str(self._source.dropped),
             "read_timeouts": str(self._timeouts),
         }
-        array = DiagnosticArray()
-        array.header.stamp = self.get_clock().now().to_msg()
-        array.status.append(
-            DiagnosticStatus(
-                level=level,
-                name=f"{self.get_fully_qualified_name()}: {self._source.description}",
-                message=message,
-                hardware_id=self.config.source,
-                values=[KeyValue(key=k, value=v) for k, v in values.items()],
+        name = f"{self.get_fully_qualified_name()}: {self._source.description}"
+        self._diag.publish(
+            diagnostics.array(
+                self, diagnostics.status(level, name, message, values, self.config.source)
             )
         )
-        self._diag.publish(array)
 
     def destroy_node(self) -> None:
         self._stop.set()

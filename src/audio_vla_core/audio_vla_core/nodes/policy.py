@@ -12,7 +12,7 @@ from collections import deque
 
 import numpy as np
 from builtin_interfaces.msg import Duration
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.time import Time
@@ -25,7 +25,7 @@ from audio_vla_core.errors import ConfigError
 from audio_vla_core.policy.assembly import AgeLimits, Assembled, ObservationAssembler, Refused
 from audio_vla_core.policy.config import PolicyConfig
 from audio_vla_core.policy.worker import InferenceWorker
-from audio_vla_core.ros import qos
+from audio_vla_core.ros import diagnostics, qos
 from audio_vla_core.ros.conversions import msg_to_audio, msg_to_image
 from audio_vla_core.ros.params import declare_config
 from audio_vla_core.ros.runtime import node_main
@@ -222,24 +222,15 @@ class PolicyNode(Node):
         if self._ages:
             values["observation_age_max_ms"] = f"{1e3 * max(self._ages):.1f}"
         if not self.running:
-            level, message = DiagnosticStatus.OK, "stopped"
+            level, message = diagnostics.OK, "stopped"
         elif self._error:
-            level, message = DiagnosticStatus.ERROR, self._error
+            level, message = diagnostics.ERROR, self._error
         elif self._last_reasons:
-            level, message = DiagnosticStatus.WARN, "no chunk: " + "; ".join(self._last_reasons)
+            level, message = diagnostics.WARN, "no chunk: " + "; ".join(self._last_reasons)
         else:
-            level, message = DiagnosticStatus.OK, "running"
-        array = DiagnosticArray()
-        array.header.stamp = self.get_clock().now().to_msg()
-        array.status.append(
-            DiagnosticStatus(
-                level=level,
-                name=f"{self.get_name()}: policy",
-                message=message,
-                values=[KeyValue(key=k, value=v) for k, v in values.items()],
-            )
-        )
-        self._diag.publish(array)
+            level, message = diagnostics.OK, "running"
+        status = diagnostics.status(level, f"{self.get_name()}: policy", message, values)
+        self._diag.publish(diagnostics.array(self, status))
 
     def destroy_node(self) -> None:
         self._worker.close()

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile
 
@@ -25,7 +25,7 @@ from audio_vla_core.recording.episodes import episode_folder
 from audio_vla_core.recording.errors import DiskFullError
 from audio_vla_core.recording.metadata import qos_dicts
 from audio_vla_core.recording.writer import EpisodeWriter, WriterOptions
-from audio_vla_core.ros import qos
+from audio_vla_core.ros import diagnostics, qos
 from audio_vla_core.ros.message_types import message_class
 from audio_vla_core.ros.params import declare_config
 from audio_vla_core.ros.runtime import node_main
@@ -225,7 +225,7 @@ class RecorderNode(Node):
     def _report(self) -> None:
         episode = self._episode
         values = {f"count {t}": str(n) for t, n in self._counts.items()}
-        state, level = "idle", DiagnosticStatus.OK
+        state, level = "idle", diagnostics.OK
         if episode is not None:
             state = f"recording {episode.episode_id}"
             values.update(
@@ -240,20 +240,11 @@ class RecorderNode(Node):
             if episode.error:
                 self.get_logger().error(f"{episode.error}; stopping episode {episode.episode_id}")
                 self._finish({"audio_vla.success": "false"})
-                state, level = f"stopped: {episode.error}", DiagnosticStatus.ERROR
+                state, level = f"stopped: {episode.error}", diagnostics.ERROR
             elif episode.dropped:
-                level = DiagnosticStatus.WARN
-        array = DiagnosticArray()
-        array.header.stamp = self.get_clock().now().to_msg()
-        array.status.append(
-            DiagnosticStatus(
-                level=level,
-                name=f"{self.get_name()}: recorder",
-                message=state,
-                values=[KeyValue(key=k, value=v) for k, v in values.items()],
-            )
-        )
-        self._diag.publish(array)
+                level = diagnostics.WARN
+        status = diagnostics.status(level, f"{self.get_name()}: recorder", state, values)
+        self._diag.publish(diagnostics.array(self, status))
 
     @staticmethod
     def _nearest_existing(path: Path) -> Path:

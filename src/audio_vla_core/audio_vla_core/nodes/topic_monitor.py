@@ -12,11 +12,11 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 
-from audio_vla_core.ros import qos
+from audio_vla_core.ros import diagnostics, qos
 from audio_vla_core.ros.message_types import message_class
 from audio_vla_core.ros.params import declare_config
 from audio_vla_core.ros.runtime import node_main
@@ -85,21 +85,22 @@ class TopicMonitorNode(Node):
 
     def _report(self) -> None:
         now = time.monotonic() - self._start
-        array = DiagnosticArray()
-        array.header.stamp = self.get_clock().now().to_msg()
+        statuses = []
         for name, stats in self._stats.items():
             rate = stats.recent_rate(now)
             expected = self._expected[name]
             ok = stats.count > 0 and (not expected or rate >= expected * self.config.rate_tolerance)
-            status = DiagnosticStatus(
-                level=DiagnosticStatus.OK if ok else DiagnosticStatus.WARN,
-                name=f"topic_monitor: {name}",
-                message="ok" if ok else ("no messages" if not stats.count else "rate low"),
-                values=[KeyValue(key=k, value=str(v)) for k, v in stats.summary(now).items()],
+            message = "ok" if ok else ("no messages" if not stats.count else "rate low")
+            values = {**stats.summary(now), "expected_rate_hz": expected}
+            statuses.append(
+                diagnostics.status(
+                    diagnostics.OK if ok else diagnostics.WARN,
+                    f"topic_monitor: {name}",
+                    message,
+                    values,
+                )
             )
-            status.values.append(KeyValue(key="expected_rate_hz", value=str(expected)))
-            array.status.append(status)
-        self._diag_pub.publish(array)
+        self._diag_pub.publish(diagnostics.array(self, *statuses))
         self._write_summary(now)
 
     def _write_summary(self, now: float) -> None:

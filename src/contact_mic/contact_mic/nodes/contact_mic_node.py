@@ -10,12 +10,12 @@ from __future__ import annotations
 import threading
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.time import Time
 
 from audio_vla_core.errors import AudioVlaError
-from audio_vla_core.ros import qos
+from audio_vla_core.ros import diagnostics, qos
 from audio_vla_core.ros.conversions import audio_to_msg
 from audio_vla_core.ros.params import declare_config
 from audio_vla_core.ros.runtime import node_main
@@ -108,24 +108,19 @@ class ContactMicNode(Node):
         if isinstance(self._source, DeviceSource):
             values["overflows"] = str(self._source.overflows)
         values["state"] = self._state
-        level = {"capturing": DiagnosticStatus.OK, "finished": DiagnosticStatus.OK}.get(
-            self._state, DiagnosticStatus.ERROR
+        level = {"capturing": diagnostics.OK, "finished": diagnostics.OK}.get(
+            self._state, diagnostics.ERROR
         )
-        if level == DiagnosticStatus.OK and values["gaps"] != self._reported_gaps:
-            level = DiagnosticStatus.WARN  # frames were lost in this period
+        if level == diagnostics.OK and values["gaps"] != self._reported_gaps:
+            level = diagnostics.WARN  # frames were lost in this period
         self._reported_gaps = values["gaps"]
-        array = DiagnosticArray()
-        array.header.stamp = self.get_clock().now().to_msg()
-        array.status.append(
-            DiagnosticStatus(
-                level=level,
-                name=f"{self.get_name()}: {self._source.description}",
-                message=self._error or self._state,
-                hardware_id=self._source.description,
-                values=[KeyValue(key=k, value=v) for k, v in values.items()],
+        name = f"{self.get_name()}: {self._source.description}"
+        message = self._error or self._state
+        self._diag.publish(
+            diagnostics.array(
+                self, diagnostics.status(level, name, message, values, self._source.description)
             )
         )
-        self._diag.publish(array)
 
     def destroy_node(self) -> None:
         self._stop.set()
