@@ -2,7 +2,7 @@
 signal_generator:
   ros__parameters:
     image_topic: image_raw        # relative: placed by the node's namespace
-    audio_topic: audio
+    audio_topic: audio            # "" = images only
     fps: 30.0
     width: 640
     height: 480

@@ -209,3 +209,22 @@ def test_launch_py_arguments_match_the_profile():
 def test_workspace_found_from_a_subfolder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
     monkeypatch.delenv("AUDIO_VLA_WORKSPACE", raising=False)
     assert find_workspace(REPO / "src" / "audio_vla_core") == WORKSPACE
+
+
+def test_run_dir_placeholder(workspace: Path, tmp_path: Path):
+    name = write(
+        workspace,
+        "sim",
+        """\
+        nodes:
+          - name: gen
+            package: audio_vla_core
+            executable: signal_generator_node
+            args: [--slcan, "{run_dir}/piper"]
+            params: gen.yaml
+            parameters: {topic: "{run_dir}/x"}
+        """,
+    )
+    spec = load_profile(name, workspace).nodes[0].with_run_dir(tmp_path)
+    assert spec.args == ("--slcan", f"{tmp_path}/piper")
+    assert spec.parameters["topic"] == f"{tmp_path}/x"

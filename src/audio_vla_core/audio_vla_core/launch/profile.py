@@ -41,6 +41,7 @@ _NODE_KEYS = {
 }
 _LOG_LEVELS = ("debug", "info", "warn", "error", "fatal")
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+RUN_DIR = "{run_dir}"
 
 
 @dataclass(frozen=True)
@@ -79,6 +80,24 @@ class NodeSpec:
     def params_document(self) -> dict[str, Any]:
         """The node's complete parameters as a ROS params-file document."""
         return {"/**": {"ros__parameters": dict(self.parameters)}}
+
+    def with_run_dir(self, run_dir: Path) -> NodeSpec:
+        """``{run_dir}`` in arguments and string parameters -> this run's private folder, so
+        nodes of one run can share files (a simulator's device link) without meeting another
+        run's."""
+
+        def sub(value: Any) -> Any:
+            if isinstance(value, str):
+                return value.replace(RUN_DIR, str(run_dir))
+            if isinstance(value, list):
+                return [sub(v) for v in value]
+            return value
+
+        return replace(
+            self,
+            args=tuple(sub(a) for a in self.args),
+            parameters={k: sub(v) for k, v in self.parameters.items()},
+        )
 
 
 @dataclass(frozen=True)

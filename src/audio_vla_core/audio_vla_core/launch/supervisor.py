@@ -86,7 +86,7 @@ class Supervisor:
         env = os.environ if base_env is None else base_env
         # Resolve every executable before starting anything: a missing one starts nothing.
         self._children = []
-        for spec in profile.nodes:
+        for spec in (s.with_run_dir(self._run_dir) for s in profile.nodes):
             params = self._run_dir / f"{spec.name}.params.yaml"
             params.write_text(yaml.safe_dump(spec.params_document(), sort_keys=False))
             cmd = [resolve_executable(spec), *spec.args, *spec.ros_args(params)]

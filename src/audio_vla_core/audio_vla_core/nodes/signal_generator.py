@@ -24,7 +24,7 @@ from audio_vla_msgs.msg import AudioChunk
 @dataclass(frozen=True)
 class SignalGeneratorConfig:
     image_topic: str = "image_raw"
-    audio_topic: str = "audio"
+    audio_topic: str = "audio"  # "" = no audio
     fps: float = 30.0
     width: int = 640
     height: int = 480
@@ -56,17 +56,24 @@ class SignalGeneratorNode(Node):
         self.config = declare_config(self, SignalGeneratorConfig)
         c = self.config
         self._image_pub = self.create_publisher(Image, c.image_topic, qos.IMAGE)
-        self._audio_pub = self.create_publisher(AudioChunk, c.audio_topic, qos.AUDIO)
+        self._audio_pub = (
+            self.create_publisher(AudioChunk, c.audio_topic, qos.AUDIO) if c.audio_topic else None
+        )
         self._frame = 0
         self._first_frame = 0
         self._audio_start = self.get_clock().now()
         self.create_timer(1.0 / c.fps, self._publish_image)
-        self.create_timer(1.0 / c.step_hz, self._publish_audio)
-        self.get_logger().info(
-            f"test pattern {c.width}x{c.height} at {c.fps:g} fps on "
-            f"'{self._image_pub.topic_name}', "
+        if self._audio_pub is not None:
+            self.create_timer(1.0 / c.step_hz, self._publish_audio)
+        audio = (
             f"{c.channels} ch audio at {c.sample_rate} Hz in {c.block_frames}-frame chunks on "
             f"'{self._audio_pub.topic_name}'"
+            if self._audio_pub
+            else "no audio"
+        )
+        self.get_logger().info(
+            f"test pattern {c.width}x{c.height} at {c.fps:g} fps on "
+            f"'{self._image_pub.topic_name}', {audio}"
         )
 
     def _publish_image(self) -> None:
