@@ -29,6 +29,8 @@ setup(
             "camera_node = audio_vla_core.nodes.camera:main",
             "recorder_node = audio_vla_core.nodes.recorder:main",
             "policy_node = audio_vla_core.nodes.policy:main",
+            "scale_node = audio_vla_core.nodes.scale:main",
+            "tcr_node = audio_vla_core.nodes.tcr:main",
             "signal_generator_node = audio_vla_core.nodes.signal_generator:main",
             "topic_monitor_node = audio_vla_core.nodes.topic_monitor:main",
         ],

@@ -21,6 +21,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "record": ("record", "record teleoperated demonstrations, one bag per episode"),
     "bag": ("bag", "inspect, check and recover recorded bags"),
     "replay": ("replay", "publish a recorded bag into the running graph"),
+    "tcr": ("tcr", "score a run with the Task Completion Rate (whiteboard, scale)"),
+    "report": ("report", "success rate and TCR per method, task and condition from bags"),
 }
 
 
