@@ -15,3 +15,5 @@ recorder:
     min_free_gb: 1.0            # refuse to start below this; stop the episode if it gets there
     queue_limit_mb: 512         # messages waiting for the disk beyond this are dropped (counted)
     diagnostics_period: 1.0
+    method: teleop              # stored per episode for `audio-vla report` (teleop, audio-vla, ...)
+    condition: ""               # seen | unseen | "" (stored per episode)

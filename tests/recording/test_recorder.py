@@ -86,6 +86,7 @@ def test_episode_bag_reads_back_with_rosbags_and_mcap(spawn, probe, tmp_path):
         custom["audio_vla.instruction"] == "scoop 5 g of oatmeal"
         and custom["audio_vla.notes"] == "clean"
     )
+    assert custom["audio_vla.method"] == "teleop" and custom["audio_vla.condition"] == ""
 
     with AnyReader([folder], default_typestore=types.typestore()) as reader:
         by_topic = {c.topic: c for c in reader.connections}

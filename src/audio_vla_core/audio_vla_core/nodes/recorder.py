@@ -54,6 +54,10 @@ class RecorderConfig:
     # Messages waiting for the disk beyond this many MB are dropped, counted and logged.
     queue_limit_mb: int = 512
     diagnostics_period: float = 1.0
+    # Stored with every episode for `audio-vla report`: who acted (teleop, audio-vla, vla, ...)
+    # and whether the setting was seen in training ("seen" / "unseen" / "").
+    method: str = "teleop"
+    condition: str = ""
 
     def __post_init__(self) -> None:
         if not self.topics:
@@ -168,6 +172,8 @@ class RecorderNode(Node):
                     "audio_vla.instruction": request.instruction,
                     "audio_vla.operator": request.operator_name,
                     "audio_vla.episode_id": folder.name,
+                    "audio_vla.method": self.config.method,
+                    "audio_vla.condition": self.config.condition,
                     "audio_vla.started": datetime.now().isoformat(timespec="milliseconds"),
                 }
                 writer = EpisodeWriter(folder, metadata, self._options)
