@@ -10,6 +10,9 @@ VENV=${VENV:-$ROOT/.venv}
 PY=${PYTHON:-python3.11}
 STAMPS=$VENV/.stamps
 PIP=("$VENV/bin/python" -m pip --disable-pip-version-check -q)
+# Some machines configure pip with local index folders that may not exist; pip warns once per
+# package about each. Keep the rest of its output.
+pip_quiet() { "${PIP[@]}" "$@" 2> >(grep -v 'is ignored: it is neither a file nor a directory' >&2); }
 PY_PACKAGES=(src/audio_vla_core src/piper_driver src/contact_mic)
 
 say() { printf '[setup] %s\n' "$*"; }
@@ -41,7 +44,7 @@ python_packages() {
   say "installing pinned Python packages"
   local args=()
   for r in "${reqs[@]}"; do [[ $r == */apt.txt ]] || args+=(-r "$r"); done
-  "${PIP[@]}" install "${args[@]}"
+  pip_quiet install "${args[@]}"
   stamp pip "$key"
 }
 
@@ -85,7 +88,7 @@ editable_packages() {
   say "installing src packages (editable)"
   local args=()
   for p in "${PY_PACKAGES[@]}"; do args+=(-e "$ROOT/$p"); done
-  "${PIP[@]}" install --no-deps --no-build-isolation "${args[@]}"
+  pip_quiet install --no-deps --no-build-isolation "${args[@]}"
   stamp editable "$key"
 }
 
