@@ -137,8 +137,12 @@ def test_keys_in_a_terminal(tmp_path, ros_env):
         os.write(fd, b"s")
         read_for(1.5)
         os.write(fd, b"n")
-        wait_for(lambda: "2 episode(s) recorded, 1 successful" in read_for(0.2), 30, "the summary",
-                 on_fail=lambda: screen.decode(errors="replace")[-1500:])
+        wait_for(
+            lambda: "2 episode(s) recorded, 1 successful" in read_for(0.2),
+            30,
+            "the summary",
+            on_fail=lambda: screen.decode(errors="replace")[-1500:],
+        )
     finally:
         status = None
         deadline = time.monotonic() + 30

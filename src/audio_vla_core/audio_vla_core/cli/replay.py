@@ -10,6 +10,8 @@ from pathlib import Path
 
 from audio_vla_core.errors import ConfigError
 
+SETTLE_S = 0.5
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -35,6 +37,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import rclpy
+    from rclpy.duration import Duration
     from rclpy.node import Node
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rclpy.signals import SignalHandlerOptions
@@ -72,11 +75,14 @@ def run(args: argparse.Namespace) -> int:
         publishers[name] = node.create_publisher(message_class(t.type), name, qos)
     clock_pub = None if args.no_clock else node.create_publisher(Clock, "/clock", 10)
 
+    waited = [*publishers.values(), *([clock_pub] if clock_pub else [])]
     deadline = time.monotonic() + args.wait
-    while time.monotonic() < deadline and not all(
-        p.get_subscription_count() for p in publishers.values()
-    ):
+    while time.monotonic() < deadline and not all(p.get_subscription_count() for p in waited):
         time.sleep(0.05)
+    if all(p.get_subscription_count() for p in waited):
+        # A publisher sees a subscriber before that subscriber has matched the publisher; what
+        # is sent in between is lost. Give discovery time to finish on both sides.
+        time.sleep(SETTLE_S)
 
     def publish_clock(t_ns: int) -> None:
         msg = Clock()
@@ -96,6 +102,9 @@ def run(args: argparse.Namespace) -> int:
             if not args.loop:
                 break
     finally:
+        # Reliable samples still in flight are lost if the publisher goes away first.
+        for publisher in publishers.values():
+            publisher.wait_for_all_acked(Duration(seconds=2))
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

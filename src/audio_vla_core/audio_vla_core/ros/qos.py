@@ -4,6 +4,7 @@ Audio and joint states are RELIABLE: a reliable publisher serves both reliable s
 recorder, which must not lose data) and best-effort ones, while a best-effort publisher would
 refuse a reliable subscriber. Images are BEST_EFFORT: a late frame is worth less than the next.
 """
+
 from __future__ import annotations
 
 from rclpy.qos import (
