@@ -1,0 +1,4 @@
+"""``python -m piper_driver.sim`` is ``piper-sim``."""
+from piper_driver.sim.cli import main
+
+main()

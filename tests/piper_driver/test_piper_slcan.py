@@ -1,0 +1,147 @@
+"""The SLCAN (Lawicel) device: exact bytes on the line, and an unmodified python-can client."""
+from __future__ import annotations
+
+import os
+import select
+
+import can
+import pytest
+
+from piper_driver.sim.link import RawFrame
+from piper_driver.sim.slcan import SlcanServer, encode_frame, parse_frame
+
+H = bytes.fromhex
+
+
+@pytest.mark.parametrize(("frame", "line"), [
+    (RawFrame(0x2A5, H("00015F90FFFF5038")), b"t2A5800015F90FFFF5038\r"),
+    (RawFrame(0x471, H("0702")), b"t47120702\r"),
+    (RawFrame(0x1ABCDEF, H("01"), extended=True), b"T01ABCDEF101\r"),
+    (RawFrame(0x123, bytes(2), remote=True), b"r1232\r"),
+    (RawFrame(0x7FF, b""), b"t7FF0\r"),
+])
+def test_frame_lines_are_byte_exact_and_parse_back(frame: RawFrame, line: bytes) -> None:
+    assert encode_frame(frame) == line
+    assert parse_frame(line[:-1]) == frame
+
+
+def test_timestamps_are_appended_as_four_hex_digits() -> None:
+    assert encode_frame(RawFrame(0x2A1, H("01")), timestamp_ms=61_000) == b"t2A1101" b"03E8\r"
+
+
+@pytest.mark.parametrize(("line", "match"), [
+    (b"t2A", "truncated"),
+    (b"tXYZ8", "bad id or length"),
+    (b"t2A59" + b"00" * 9, "out of range"),
+    (b"t2A52001", "2 data bytes announced, 1.5 given"),
+    (b"t80000", "out of range"),  # 0x800 is not an 11-bit id
+    (b"x1", "not a frame command"),
+])
+def test_malformed_lines_are_value_errors(line: bytes, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        parse_frame(line)
+
+
+class RawClient:
+    """The client end opened with plain os calls, to see exactly what the device sends."""
+
+    def __init__(self, path: str) -> None:
+        self.fd = os.open(path, os.O_RDWR | os.O_NOCTTY)
+
+    def ask(self, command: bytes, expect: int = 1) -> bytes:
+        os.write(self.fd, command)
+        return self.read(expect)
+
+    def read(self, lines: int = 1, timeout: float = 2.0) -> bytes:
+        out = b""
+        while out.count(b"\r") + out.count(b"\a") < lines:
+            if not select.select([self.fd], [], [], timeout)[0]:
+                break
+            out += os.read(self.fd, 4096)
+        return out
+
+    def close(self) -> None:
+        os.close(self.fd)
+
+
+@pytest.fixture
+def server(tmp_path):
+    with SlcanServer(tmp_path / "piper") as srv:
+        yield srv
+
+
+def pump(server: SlcanServer) -> RawFrame | None:
+    """The simulator's receive step: read and answer whatever the client wrote."""
+    return server.recv(0.5)
+
+
+def test_device_speaks_lawicel(server: SlcanServer) -> None:
+    client = RawClient(str(server.path))
+    try:
+        os.write(client.fd, b"V\r")
+        pump(server)
+        assert client.read() == b"V1013\r"
+        os.write(client.fd, b"t15580000000000000000\r")  # channel still closed: refused
+        pump(server)
+        assert client.read() == b"\a"
+        for command, reply in ((b"S8\r", b"\r"), (b"O\r", b"\r"), (b"S6\r", b"\a"),
+                               (b"Q\r", b"\a"), (b"F\r", b"F00\r")):
+            os.write(client.fd, command)
+            pump(server)
+            assert client.read() == reply, command
+        assert server.bitrate == 1_000_000 and server.channel_open
+        os.write(client.fd, b"t155800015F90FFFF5038\r")
+        assert pump(server) == RawFrame(0x155, H("00015F90FFFF5038"))
+        assert client.read() == b"z\r"
+        server.send(RawFrame(0x2A8, H("00004E20FF38C000")))
+        assert client.read() == b"t2A8800004E20FF38C000\r"
+        os.write(client.fd, b"C\r")
+        pump(server)
+        assert client.read() == b"\r"
+        server.send(RawFrame(0x2A8, bytes(8)))  # closed: nothing goes out
+        assert client.read(timeout=0.2) == b""
+        assert server.counters["bad_command"] == 2 and server.counters["frame_while_closed"] == 1
+    finally:
+        client.close()
+
+
+def test_an_unmodified_python_can_client_talks_to_the_device(server: SlcanServer) -> None:
+    bus = can.Bus(interface="slcan", channel=str(server.path), bitrate=1_000_000,
+                  sleep_after_open=0)
+    try:
+        bus.send(can.Message(arbitration_id=0x471, data=H("0702000000000000"),
+                             is_extended_id=False))
+        received = None
+        for _ in range(10):  # the client's S8 / O commands come first
+            received = pump(server)
+            if received is not None:
+                break
+        assert received == RawFrame(0x471, H("0702000000000000"))
+        assert server.bitrate == 1_000_000 and server.channel_open
+        server.send(RawFrame(0x2A5, H("00015F90FFFF5038")))
+        msg = bus.recv(2.0)
+        while msg is not None and msg.arbitration_id != 0x2A5:
+            msg = bus.recv(2.0)
+        assert msg is not None and bytes(msg.data) == H("00015F90FFFF5038")
+        assert not msg.is_extended_id
+    finally:
+        bus.shutdown()
+    pump(server)
+    assert not server.channel_open  # shutdown sent C
+
+
+def test_symlink_is_replaced_atomically_and_removed_on_close(tmp_path) -> None:
+    path = tmp_path / "piper"
+    path.symlink_to("/nonexistent-stale-device")
+    server = SlcanServer(path)
+    assert os.readlink(path) == server.device
+    server.close()
+    server.close()
+    assert not path.exists() and not path.is_symlink()
+
+
+def test_refuses_to_replace_a_regular_file(tmp_path) -> None:
+    path = tmp_path / "piper"
+    path.write_text("not a device")
+    with pytest.raises(FileExistsError, match="exists and is not a symlink"):
+        SlcanServer(path)
