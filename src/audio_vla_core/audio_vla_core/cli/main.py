@@ -23,6 +23,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "replay": ("replay", "publish a recorded bag into the running graph"),
     "tcr": ("tcr", "score a run with the Task Completion Rate (whiteboard, scale)"),
     "report": ("report", "success rate and TCR per method, task and condition from bags"),
+    "train": ("train", "train the policy from recorded episodes"),
+    "export": ("export", "export recorded episodes to other dataset formats"),
 }
 
 

@@ -1,0 +1,146 @@
+"""Random access to one episode's MCAP file through its chunk index.
+
+A message is located by (chunk, offset): the chunk's place in the summary's chunk index and
+the byte offset of its record inside the decompressed chunk. Reading a message decompresses
+only its chunk (the mcap library reads the index and decompresses), and the last few
+decompressed chunks are kept, because the images and audio of one step, and of neighbouring
+steps, sit in the same few chunks. Payloads are memoryviews into the cached chunk: an image
+is not copied until it is decoded.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+from collections import OrderedDict
+from collections.abc import Iterator
+from pathlib import Path
+from typing import BinaryIO, NamedTuple
+
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.opcode import Opcode
+from mcap.reader import make_reader
+from mcap.records import Chunk, ChunkIndex
+from mcap.stream_reader import get_chunk_data_stream
+
+from audio_vla_core.data.errors import DatasetError
+
+CHUNK_PREFIX = 1 + 8  # opcode and record length before a chunk's fields
+_RECORD = struct.Struct("<BQ")  # opcode, length of the record's fields
+_MESSAGE = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+
+
+class Locator(NamedTuple):
+    chunk: int  # position in the chunk index, in file order
+    offset: int  # byte offset of the message record in the decompressed chunk
+
+
+class RawMessage(NamedTuple):
+    topic: str
+    locator: Locator
+    data: memoryview
+
+
+class BagFile:
+    """An open MCAP file; handles are per process (reopened after a fork, e.g. in workers)."""
+
+    def __init__(self, path: Path, cache_chunks: int = 8) -> None:
+        self.path = path
+        self.cache_chunks = cache_chunks
+        self.chunks_decoded = 0
+        self.bytes_read = 0
+        self._file: BinaryIO | None = None
+        self._pid = -1
+        self._cache: OrderedDict[int, memoryview] = OrderedDict()
+        self._open()
+
+    def _open(self) -> None:
+        recover = f"if its recorder died, run `audio-vla bag recover {self.path.parent}`"
+        try:
+            self._file = self.path.open("rb")
+            summary = make_reader(self._file).get_summary()
+        except OSError as e:
+            self.close()
+            raise DatasetError(f"cannot read {self.path}: {e.strerror or e}") from e
+        except (McapError, struct.error) as e:
+            self.close()
+            raise DatasetError(f"{self.path} has no readable index; {recover}") from e
+        if summary is None or not summary.chunk_indexes:
+            self.close()
+            raise DatasetError(f"{self.path} has no chunk index; {recover}")
+        self._pid = os.getpid()
+        self._chunks: list[ChunkIndex] = sorted(
+            summary.chunk_indexes, key=lambda c: c.chunk_start_offset
+        )
+        self.topics = {cid: ch.topic for cid, ch in summary.channels.items()}
+        self.types = {
+            ch.topic: summary.schemas[ch.schema_id].name if ch.schema_id else ""
+            for ch in summary.channels.values()
+        }
+
+    def close(self) -> None:
+        """Close the file; safe to repeat. Reading again reopens it."""
+        file, self._file = self._file, None
+        if file is not None:
+            file.close()
+        self._cache.clear()
+
+    def __enter__(self) -> BagFile:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __getstate__(self) -> dict:
+        """Pickled (to DataLoader workers) without the file handle or decoded chunks."""
+        return {**self.__dict__, "_file": None, "_pid": -1, "_cache": OrderedDict()}
+
+    @property
+    def chunk_count(self) -> int:
+        return len(self._chunks)
+
+    def _chunk(self, number: int) -> memoryview:
+        if self._file is None or self._pid != os.getpid():
+            self.close()
+            self._open()
+        data = self._cache.get(number)
+        if data is not None:
+            self._cache.move_to_end(number)
+            return data
+        index = self._chunks[number]
+        try:
+            self._file.seek(index.chunk_start_offset + CHUNK_PREFIX)
+            stream, length = get_chunk_data_stream(Chunk.read(ReadDataStream(self._file)))
+            data = memoryview(stream.read(length))
+        except (OSError, McapError, ValueError) as e:
+            raise DatasetError(f"{self.path}: chunk {number} is unreadable: {e}") from e
+        self.chunks_decoded += 1
+        self.bytes_read += index.chunk_length
+        self._cache[number] = data
+        if len(self._cache) > self.cache_chunks:
+            self._cache.popitem(last=False)
+        return data
+
+    def scan(self) -> Iterator[RawMessage]:
+        """Every message once, chunk by chunk in file order (for building an index)."""
+        for number in range(len(self._chunks)):
+            data = self._chunk(number)
+            offset = 0
+            while offset < len(data):
+                opcode, length = _RECORD.unpack_from(data, offset)
+                if opcode == Opcode.MESSAGE:
+                    channel = _MESSAGE.unpack_from(data, offset + _RECORD.size)[0]
+                    payload = data[offset + _RECORD.size + _MESSAGE.size :
+                                   offset + _RECORD.size + length]
+                    yield RawMessage(self.topics[channel], Locator(number, offset), payload)
+                offset += _RECORD.size + length
+
+    def read(self, locator: Locator) -> memoryview:
+        """The serialized message at ``locator`` (decompressing at most its chunk)."""
+        data = self._chunk(locator.chunk)
+        opcode, length = _RECORD.unpack_from(data, locator.offset)
+        if opcode != Opcode.MESSAGE:
+            raise DatasetError(f"{self.path}: no message at {locator}; the index is stale")
+        start = locator.offset + _RECORD.size
+        return data[start + _MESSAGE.size : start + length]

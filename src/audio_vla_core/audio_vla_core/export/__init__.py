@@ -1,0 +1,1 @@
+"""Recorded episodes written out in other projects' dataset formats (``lerobot``)."""
