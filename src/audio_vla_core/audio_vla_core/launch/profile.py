@@ -38,6 +38,7 @@ _NODE_KEYS = {
     "max_respawns",
     "environment",
     "log_level",
+    "ros",
 }
 _LOG_LEVELS = ("debug", "info", "warn", "error", "fatal")
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -59,6 +60,12 @@ class NodeSpec:
     max_respawns: int = 10
     environment: Mapping[str, str] = field(default_factory=dict)
     log_level: str = "info"
+    # False for a plain program (a simulator on a pty): it gets no --ros-args.
+    ros: bool = True
+
+    def command_args(self, params_file: Path) -> list[str]:
+        """Everything after the executable."""
+        return [*self.args, *(self.ros_args(params_file) if self.ros else [])]
 
     def ros_args(self, params_file: Path) -> list[str]:
         """The ``--ros-args`` section: node name, namespace, parameters, remappings, log level."""
@@ -266,6 +273,13 @@ def _node(doc: Any, path: Path, workspace: Path) -> NodeSpec:
         max_respawns = int(doc.get("max_respawns", 10))
     except (TypeError, ValueError) as e:
         raise ConfigError(f"{where}: respawn_delay / max_respawns must be numbers") from e
+    ros = doc.get("ros", True)
+    if not isinstance(ros, bool):
+        raise ConfigError(f"{path}:{doc.line_of('ros')}: 'ros' must be true or false")
+    if not ros and ({"params", "parameters", "remappings"} & set(doc)):
+        raise ConfigError(
+            f"{where}: a node with 'ros: false' takes no params, parameters or remappings"
+        )
     namespace = str(doc.get("namespace", "/"))
     if not namespace.startswith("/"):
         namespace = "/" + namespace
@@ -285,6 +299,7 @@ def _node(doc: Any, path: Path, workspace: Path) -> NodeSpec:
             doc.get("environment", {}), f"{path}:{doc.line_of('environment')}"
         ),
         log_level=log_level,
+        ros=ros,
     )
 
 

@@ -89,7 +89,7 @@ class Supervisor:
         for spec in (s.with_run_dir(self._run_dir) for s in profile.nodes):
             params = self._run_dir / f"{spec.name}.params.yaml"
             params.write_text(yaml.safe_dump(spec.params_document(), sort_keys=False))
-            cmd = [resolve_executable(spec), *spec.args, *spec.ros_args(params)]
+            cmd = [resolve_executable(spec), *spec.command_args(params)]
             self._children.append(_Child(spec, cmd, node_environment(profile, spec, env)))
         self._width = max(len(s.name) for s in profile.nodes)
 
