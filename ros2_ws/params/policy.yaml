@@ -4,6 +4,7 @@ policy:
     checkpoint: ""              # checkpoint directory (safetensors + JSON); required
     instruction: ""             # the task in words; also settable at run time (~/instruction topic)
     device: cpu                 # cpu | cuda | cuda:N (bf16 autocast where the GPU supports it)
+    cpu_threads: 1              # torch threads on the CPU; the rest of the cores stay with the sensors
     rate_hz: 25.0               # control rate: one observation per tick
     replan_every: 5             # ticks between inferences (5 = a new 1 s chunk 5 times a second)
     image_max_age: 0.1          # s; older inputs mean no chunk, with the reason on /diagnostics

@@ -100,6 +100,7 @@ def test_chunks_at_25_hz(spawn, probe, sensors, checkpoint):
     time.sleep(4.0)
     msgs = list(chunks.messages)[n0:]
     rate = len(msgs) / (time.monotonic() - t0)
+    print(f"{rate:.2f} chunks/s")
     assert rate == pytest.approx(25.0, abs=2.0), f"{rate:.1f} chunks/s"
     for msg in msgs[:10]:
         assert msg.joint_names == NAMES and len(msg.points) == 25

@@ -40,8 +40,12 @@ class PolicyNode(Node):
     def __init__(self) -> None:
         super().__init__("policy")
         self.config = c = declare_config(self, PolicyConfig)
+        import torch
+
         from audio_vla_core.model.policy import Policy
 
+        if c.device == "cpu":
+            torch.set_num_threads(c.cpu_threads)
         self.policy = Policy.from_checkpoint(c.checkpoint, c.device)
         m = self.policy.config
         cameras = tuple(m.vision.cameras)

@@ -12,6 +12,9 @@ class PolicyConfig:
     checkpoint: str = ""
     instruction: str = ""
     device: str = "cpu"
+    # Torch threads on the CPU. One leaves the other cores to the sensor nodes and DDS; torch's
+    # default (all cores) oversubscribes a small machine and slows every process down.
+    cpu_threads: int = 1
     rate_hz: float = 25.0
     # Ticks between two inferences: 5 at 25 Hz replans a 1 s chunk five times a second.
     replan_every: int = 5
@@ -30,6 +33,8 @@ class PolicyConfig:
     def __post_init__(self) -> None:
         if not self.checkpoint:
             raise ValueError("parameter 'checkpoint' is empty: give a checkpoint directory")
+        if self.cpu_threads < 1:
+            raise ValueError("cpu_threads must be >= 1")
         if self.rate_hz <= 0 or self.replan_every < 1:
             raise ValueError("rate_hz must be > 0 and replan_every >= 1")
         if min(self.image_max_age, self.audio_max_age, self.joints_max_age) <= 0:
