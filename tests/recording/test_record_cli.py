@@ -151,6 +151,8 @@ def test_keys_in_a_terminal(tmp_path, ros_env):
             status = code if done else None
             time.sleep(0.1)
         if status is None:
+            os.kill(pid, signal.SIGTERM)  # stops the graph it started, unlike SIGKILL
+            time.sleep(8)
             os.kill(pid, signal.SIGKILL)
             os.waitpid(pid, 0)
             print(screen.decode(errors="replace")[-3000:])
@@ -178,3 +180,43 @@ def test_no_terminal_and_no_duration_is_one_line(tmp_path, ros_env):
     assert proc.returncode == 2
     assert "no terminal to read keys from: give --duration S" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_sigterm_closes_the_episode_and_the_graph(spawn, tmp_path, ros_env):
+    out = tmp_path / "bags"
+    profile = graph_profile(tmp_path)
+    proc = spawn(
+        [
+            AUDIO_VLA,
+            "record",
+            "--task",
+            "S5GO",
+            "--instruction",
+            "x",
+            "--profile",
+            str(profile),
+            "--duration",
+            "60",
+            "--out",
+            str(out),
+        ],
+        name="record",
+        env={**ros_env, "COLUMNS": "160"},
+    )
+    wait_for(lambda: "recording S5GO_" in proc.output(), 60, "the episode", on_fail=proc.output)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=30) == 0
+    (folder,) = bags(out)
+    meta = yaml.safe_load((folder / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["custom_data"]["audio_vla.notes"] == "quit while recording"
+    # The graph's nodes carry the run folder, named after the profile, in their command lines.
+    marker = f"audio-vla-{profile.stem}-".encode()
+    leftovers = []
+    for entry in Path("/proc").iterdir():
+        try:
+            if entry.name.isdigit() and marker in (entry / "cmdline").read_bytes():
+                leftovers.append(entry.name)
+        except OSError:
+            continue
+    assert not leftovers, f"nodes left running: {leftovers}"

@@ -7,6 +7,7 @@ import argparse
 import os
 import select
 import shutil
+import signal
 import sys
 import termios
 import threading
@@ -190,6 +191,9 @@ def run(args: argparse.Namespace) -> int:
         log_path = args.out / f"record-{datetime.now():%Y%m%d-%H%M%S}.log"
         graph = _start_graph(args, log_path)
         console.print(f"started profile '{args.profile}'; node logs in {log_path}")
+    # SIGTERM (a service manager, a closing terminal) stops like Ctrl-C: the episode in progress
+    # is closed and the graph this command started is shut down, not orphaned.
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     client = _RosRecorder(args.task, args.instruction, args.operator)
     session = Session(client, args.out.resolve(), args.episodes, console.print)
     try:
