@@ -18,7 +18,7 @@ REPO = Path(__file__).resolve().parents[1]
 VENV_BIN = Path(sys.executable).parent
 
 # One private DDS domain per test session, localhost only, so parallel runs never meet.
-DOMAIN_ID = 100 + os.getpid() % 100
+DOMAIN_ID = 10 + os.getpid() % 220  # Fast DDS maps domains 0..232 to ports
 
 
 @pytest.fixture(scope="session")
