@@ -18,7 +18,8 @@ REPO = Path(__file__).resolve().parents[1]
 VENV_BIN = Path(sys.executable).parent
 
 # One private DDS domain per test session, localhost only, so parallel runs never meet.
-DOMAIN_ID = 10 + os.getpid() % 220  # Fast DDS maps domains 0..232 to ports
+# Domains above 101 map to ports in the ephemeral range, where they can clash with other sockets.
+DOMAIN_ID = 1 + os.getpid() % 100
 
 
 @pytest.fixture(scope="session")
