@@ -13,3 +13,4 @@ contact_mic:
     stall_timeout: 0.5        # s without a chunk before the device is reopened
     reopen_backoff_max: 5.0   # s, longest wait between reopen attempts
     diagnostics_period: 1.0   # s
+    realtime_priority: 60     # SCHED_FIFO of the capture thread, above the piper driver's 50; 0 = off

@@ -10,6 +10,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>audio_vla_core</exec_depend>
   <exec_depend>audio_vla_msgs</exec_depend>
+  <exec_depend>piper_driver</exec_depend>  <!-- piper_driver.realtime: SCHED_FIFO with fallback -->
   <exec_depend>diagnostic_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 import threading
 import time
@@ -14,7 +15,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from audio_vla_core.ros import qos
 from audio_vla_core.ros.conversions import msg_to_audio
 from audio_vla_msgs.msg import AudioChunk
-from support.jack import PERIOD
+from support.jack import PERIOD, PRIORITY
 from support.processes import wait_for
 
 NODE = str(Path(sys.executable).parent / "contact_mic_node")
@@ -70,8 +71,44 @@ def test_five_seconds_of_capture_are_complete_and_evenly_stamped(spawn, probe, j
     assert 40.0 <= age_ms < 100.0, f"newest chunk arrived {age_ms:.1f} ms after its first frame"
     diag = wait_for(diagnostics, 5, "contact_mic diagnostics")
     assert diag["state"] == "capturing" and diag["gaps"] == "0" and diag["overflows"] == "0"
+    assert diag["gaps_unflagged"] == "0"
     assert float(diag["rate_hz"]) == pytest.approx(25.0, abs=2.0)
     assert diag["rms_dbfs_ch0"] == "-inf"  # the dummy server captures silence
+
+
+def realtime_allowed() -> bool:
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+    except (PermissionError, OSError):
+        return False
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return True
+
+
+JACK_CLIENT = f"SCHED_FIFO {PRIORITY - 5}"  # what jackd gives its clients' process threads
+
+
+@pytest.mark.skipif(not realtime_allowed(), reason="SCHED_FIFO is not permitted here")
+@pytest.mark.parametrize(
+    ("priority", "scheduling"),
+    [
+        ("80", "SCHED_FIFO 80"),
+        ("3", JACK_CLIENT),  # never lowered
+        ("0", JACK_CLIENT),  # left as JACK set it
+    ],
+)
+def test_capture_thread_gets_the_realtime_priority(spawn, probe, jack_server, priority, scheduling):
+    diagnostics = diagnostics_of(probe)
+    node = start_node(spawn, f"realtime_priority:={priority}")
+    diag = wait_for(
+        lambda: (d := diagnostics()) and d.get("capture_thread") and d,
+        15,
+        "diagnostics with the capture thread's scheduling",
+        on_fail=node.output,
+    )
+    assert diag["capture_thread"] == scheduling
+    wait_for(lambda: f"capture thread: {scheduling}" in node.output(), 5, "the log line")
+    assert "not SCHED_FIFO" not in node.output()
 
 
 class SignalPlayer:
@@ -123,14 +160,14 @@ def test_known_signal_arrives_intact_and_on_time(spawn, probe, jack_server):
     signal = rng.uniform(-0.9, 0.9, size=(3 * 44100, 2)).astype(np.float32)
     signal[0] = [0.5, -0.5]  # a non-zero first frame marks the onset on both channels
     chunks = probe.subscribe(AudioChunk, "/contact_mic/audio", qos.AUDIO)
-    node = start_node(spawn)
-    wait_for(lambda: len(chunks) >= 10, 15, "capture running", on_fail=node.output)
-
+    # Activated first: a client joining the graph can hold up the cycles of those after it.
     player = SignalPlayer(signal)
     player.client.activate()
-    player.connect_to_portaudio()
-    player.go.set()
     try:
+        node = start_node(spawn)
+        wait_for(lambda: len(chunks) >= 10, 15, "capture running", on_fail=node.output)
+        player.connect_to_portaudio()
+        player.go.set()
         wait_for(lambda: player.position >= len(signal), 10, "signal played")
         time.sleep(0.3)
     finally:

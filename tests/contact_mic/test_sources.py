@@ -113,3 +113,9 @@ def test_stats_level_and_gaps(wav):
     assert values["gaps"] == "1" and values["lost_frames"] == str(BLOCK)
     assert values["rate_hz"] == "2.00"
     assert stats.period(1.0)["rate_hz"] == "0.00"
+
+
+@pytest.mark.parametrize("priority", [-1, 100])
+def test_config_rejects_impossible_realtime_priorities(priority):
+    with pytest.raises(ValueError, match=r"realtime_priority must be 0 \(off\) or 1..99"):
+        ContactMicConfig(realtime_priority=priority)

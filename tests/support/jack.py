@@ -11,34 +11,52 @@ from support.processes import wait_for
 
 SAMPLE_RATE = 44100
 PERIOD = 441  # 10 ms JACK cycles; PortAudio assembles 1764-frame blocks from four of them
+# jackd's SCHED_FIFO priority (its clients get 5 less). Above the Piper driver's 48-50, whose
+# tests and benches share these machines: a starved dummy driver restarts its clock late (no
+# frames exist for the time it missed), which the capture node rightly reports as a gap.
+PRIORITY = 70
+# Synchronous mode (-S): each cycle waits for the clients, so a client stalled past its period
+# (these virtual machines stop both CPUs for 10-200 ms now and then) delays the cycle instead
+# of losing it; in the default asynchronous mode the server moves on and the client misses it.
+SYNC = True
 
 
 @dataclass
 class JackServer:
     name: str
     process: subprocess.Popen | None = None
+    priority: int = PRIORITY
+    period: int = PERIOD
+    sync: bool = SYNC
+    log_path: Path | None = None  # jackd's output (xrun reports), else discarded
 
     def start(self) -> None:
+        log = open(self.log_path, "w") if self.log_path else subprocess.DEVNULL
         self.process = subprocess.Popen(
             [
                 "jackd",
                 "-n",
                 self.name,
+                "-P",
+                str(self.priority),
+                *(["-S"] if self.sync else []),
                 "-d",
                 "dummy",
                 "-r",
                 str(SAMPLE_RATE),
                 "-p",
-                str(PERIOD),
+                str(self.period),
                 "-C",
                 "2",
                 "-P",
                 "2",
             ],
-            stdout=subprocess.DEVNULL,
+            stdout=log,
             stderr=subprocess.STDOUT,
             start_new_session=True,
         )
+        if self.log_path:
+            log.close()  # the child keeps its own descriptor
         env = {**os.environ, "JACK_DEFAULT_SERVER": self.name, "JACK_NO_START_SERVER": "1"}
         wait_for(
             lambda: (

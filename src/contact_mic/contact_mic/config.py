@@ -24,6 +24,12 @@ class ContactMicConfig:
     stall_timeout: float = 0.5
     reopen_backoff_max: float = 5.0
     diagnostics_period: float = 1.0
+    # Device source: SCHED_FIFO priority of the thread PortAudio calls with each block (JACK's
+    # process thread, PortAudio's ALSA thread), raised on its first call and never lowered; the
+    # worker's forwarding thread gets one less. Above every other real-time thread on the PC
+    # (the Piper driver's control loop runs at 50), since capture misses its period whenever one
+    # of them is runnable. 0: leave the scheduling as the host API set it.
+    realtime_priority: int = 60
 
     def __post_init__(self) -> None:
         if self.sample_rate <= 0 or self.channels <= 0 or self.step_hz <= 0:
@@ -35,6 +41,10 @@ class ContactMicConfig:
             )
         if self.stall_timeout <= 1.0 / self.step_hz:
             raise ValueError(f"stall_timeout must exceed one step ({1.0 / self.step_hz:.3f} s)")
+        if not 0 <= self.realtime_priority <= 99:
+            raise ValueError(
+                f"realtime_priority must be 0 (off) or 1..99, got {self.realtime_priority}"
+            )
 
     @property
     def block_frames(self) -> int:

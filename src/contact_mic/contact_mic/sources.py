@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from audio_vla_core.resource import Resource
-from contact_mic.capture_worker import BLOCK, DATA, READY, RECORD
+from contact_mic.capture_worker import BLOCK, DATA, READY, RECORD, SCHEDULING
 from contact_mic.config import ContactMicConfig
 from contact_mic.errors import (
     AudioFileError,
@@ -68,7 +68,9 @@ class DeviceSource(AudioSource):
         self._end_frame = 0  # one past the last frame delivered
         self._end_stamp_ns: int | None = None  # capture time just past the last frame
         self._pending_lost = 0
-        self.overflows = 0
+        self.overflows = 0  # blocks PortAudio flagged as input overflow
+        self.unflagged_gaps = 0  # losses found by the device clock that PortAudio did not flag
+        self.capture_thread = ""  # scheduling of the thread PortAudio calls, e.g. "SCHED_FIFO 60"
         self.device_name = config.device or "default input"
 
     @property
@@ -91,6 +93,8 @@ class DeviceSource(AudioSource):
                 str(c.channels),
                 "--block-frames",
                 str(c.block_frames),
+                "--realtime-priority",
+                str(c.realtime_priority),
             ],
             stdin=subprocess.DEVNULL,
             stdout=subprocess.PIPE,
@@ -134,7 +138,10 @@ class DeviceSource(AudioSource):
                     frames, channels
                 )
                 self.overflows += overflow
+                self.unflagged_gaps += bool(lost and not overflow)
                 self._queue.put(CapturedBlock(first, data, stamp, lost))
+            elif kind == SCHEDULING:
+                self.capture_thread = payload.decode()
             elif kind == READY:
                 announced = True
                 ready.put(_Ready(payload.decode()))

@@ -41,6 +41,7 @@ class ContactMicNode(Node):
         self._stop = threading.Event()
         self._last_report = time.monotonic()
         self._reported_gaps = "0"
+        self._reported_thread = ""
         self._pump_thread = threading.Thread(target=self._pump, name="audio-pump", daemon=True)
         self._pump_thread.start()
         self.create_timer(c.diagnostics_period, self._report)
@@ -107,6 +108,9 @@ class ContactMicNode(Node):
         self._last_report = now
         if isinstance(self._source, DeviceSource):
             values["overflows"] = str(self._source.overflows)
+            values["gaps_unflagged"] = str(self._source.unflagged_gaps)
+            values["capture_thread"] = self._source.capture_thread
+            self._check_capture_thread(self._source.capture_thread)
         values["state"] = self._state
         level = {"capturing": diagnostics.OK, "finished": diagnostics.OK}.get(
             self._state, diagnostics.ERROR
@@ -121,6 +125,21 @@ class ContactMicNode(Node):
                 self, diagnostics.status(level, name, message, values, self._source.description)
             )
         )
+
+    def _check_capture_thread(self, scheduling: str) -> None:
+        if not scheduling or scheduling == self._reported_thread:
+            return
+        self._reported_thread = scheduling
+        wanted = self.config.realtime_priority
+        policy, _, priority = scheduling.partition(" ")
+        if wanted and not (policy in ("SCHED_FIFO", "SCHED_RR") and int(priority) >= wanted):
+            self.get_logger().warn(
+                f"the capture thread runs {scheduling}, not SCHED_FIFO {wanted}: busier real-time "
+                "threads (the Piper driver's run at 50) can make it miss periods and lose audio; "
+                "grant CAP_SYS_NICE or an rtprio limit (e.g. @audio - rtprio 95)"
+            )
+        else:
+            self.get_logger().info(f"capture thread: {scheduling}")
 
     def destroy_node(self) -> None:
         self._stop.set()
