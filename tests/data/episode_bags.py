@@ -77,9 +77,11 @@ class EpisodeBag:
     audio: Stream = Stream(0, CHUNK_NS, 50, CHUNK_NS + MS)
     proprio: Stream = Stream(1 * MS, JOINT_NS, 400, MS // 2)
     leader: Stream | None = Stream(3 * MS, JOINT_NS, 400, MS // 2)
+    unknown_leader_gripper: int = 0  # the first N leader states have a NaN gripper
     image_shape: tuple[int, int] = (24, 32)
     frame: Callable[[int, int, tuple[int, int]], np.ndarray] = uniform_frame
     chunk_bytes: int = 4 * 2**20
+    split_s: float = 0.0  # the recorder's split_duration (0: one file)
 
     def write(self, folder: Path) -> Path:
         store = types.typestore()
@@ -114,15 +116,19 @@ class EpisodeBag:
                  for n in PUBLISHED_ORDER]
         for topic, stream, track in tracks:
             for j, t in stream.stamps():
+                position = joint_positions(track, j)
+                if track == 1 and j < self.unknown_leader_gripper:
+                    position[6] = np.nan
                 msg = joints(header=header(t), name=list(PUBLISHED_ORDER),
-                             position=joint_positions(track, j)[order],
+                             position=position[order],
                              velocity=np.zeros(0), effort=np.zeros(0))
                 messages.append((t + stream.latency, topic,
                                  store.serialize_cdr(msg, joints.__msgtype__)))
         episode = {"audio_vla.task": self.task, "audio_vla.instruction": self.instruction,
                    "audio_vla.episode_id": self.episode_id or folder.name,
                    "audio_vla.success": "true"}
-        with EpisodeWriter(folder, episode, WriterOptions(chunk_size=self.chunk_bytes)) as w:
+        options = WriterOptions(chunk_size=self.chunk_bytes, split_duration_s=self.split_s)
+        with EpisodeWriter(folder, episode, options) as w:
             for camera in self.cameras:
                 w.add_topic(f"/cameras/{camera}/image_raw", image.__msgtype__, QOS)
             w.add_topic("/contact_mic/audio", chunk.__msgtype__, QOS)

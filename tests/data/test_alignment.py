@@ -45,6 +45,14 @@ def test_the_grid_starts_once_every_stream_has_data_and_ends_with_the_first_to_s
     assert episode.step_time(48) == T0 + 1960 * MS
 
 
+def test_leader_states_with_an_unknown_joint_do_not_count(dataset_of):
+    data = dataset_of(EpisodeBag(unknown_leader_gripper=30))
+    # leader state 30, the first complete one, is at 3 + 30 * 5 = 153 ms
+    assert data.episodes[0].start_ns == T0 + 153 * MS
+    assert np.isfinite(data.episodes[0].actions).all()
+    np.testing.assert_array_equal(data[0].actions[0], positions(1, 30))
+
+
 def test_step_zero_by_hand(dataset_of):
     sample = dataset_of(EpisodeBag())[0]
     # at 40 ms: third-person frame 1 (38.3 ms), wrist frame 0 (12 ms; frame 1 is at 45.3 ms)

@@ -16,7 +16,7 @@ def test_one_sample_decodes_only_the_chunks_around_its_step(dataset_of):
     bag = dataset.reader(0).bag
     assert bag.chunk_count >= 25
     assert bag.chunks_decoded <= 3
-    assert bag.bytes_read < dataset.episodes[0].mcap.stat().st_size / 10
+    assert bag.bytes_read < dataset.episodes[0].files[0].stat().st_size / 10
     assert sample.step == 30
 
 
@@ -39,3 +39,26 @@ def test_random_order_gives_the_same_samples_as_in_order(dataset_of):
         np.testing.assert_array_equal(a.images["wrist"], b.images["wrist"])
         np.testing.assert_array_equal(a.audio, b.audio)
     assert shuffled[49].step == 0 and shuffled[49].episode_id != shuffled[48].episode_id
+
+
+def test_a_split_bag_gives_the_samples_of_the_same_bag_in_one_file(dataset_of, tmp_path, spec):
+    from audio_vla_core.data.index_cache import cached_index
+
+    whole, split = dataset_of(EpisodeBag(chunk_bytes=SMALL_CHUNKS)), dataset_of(
+        EpisodeBag(chunk_bytes=SMALL_CHUNKS, split_s=0.5))
+    assert len(split.episodes[0].files) >= 4 and len(whole.episodes[0].files) == 1
+    assert len(split) == len(whole)
+    fresh = pickle.loads(pickle.dumps(split))
+    for i in np.random.default_rng(1).permutation(len(whole))[:20]:
+        a, b = whole[int(i)], fresh[int(i)]
+        for camera in a.images:
+            np.testing.assert_array_equal(a.images[camera], b.images[camera])
+        np.testing.assert_array_equal(a.audio, b.audio)
+        np.testing.assert_array_equal(a.actions, b.actions)
+        np.testing.assert_array_equal(a.proprio, b.proprio)
+    folder = split.episodes[0].folder
+    cached = cached_index(folder, spec, tmp_path / "cache")
+    again = cached_index(folder, spec, tmp_path / "cache")  # read back from the entry
+    assert again.files == cached.files == split.episodes[0].files
+    np.testing.assert_array_equal(again.cameras["wrist"].locators,
+                                  split.episodes[0].cameras["wrist"].locators)

@@ -115,6 +115,14 @@ def test_check_finds_audio_gaps_camera_drops_and_missing_leader(tmp_path):
     assert "leader/follower states cover only 50% of the control steps" in text
 
 
+def test_check_reports_a_topic_that_recorded_nothing(tmp_path):
+    out = cli("bag", "check", str(write_bag(tmp_path / "ep", leader_until_s=0.0)))
+    assert out.returncode == 1
+    text = " ".join(out.stdout.split())
+    assert "/teleop/leader_joint_states: no messages recorded" in text
+    assert "leader/follower states cover only 0% of the control steps" in text
+
+
 def test_a_bag_without_metadata_points_to_recover(tmp_path):
     folder = write_bag(tmp_path / "ep")
     (folder / "metadata.yaml").unlink()
@@ -125,12 +133,11 @@ def test_a_bag_without_metadata_points_to_recover(tmp_path):
         in out.stderr
     )
     fixed = cli("bag", "recover", str(folder))
-    assert fixed.returncode == 0 and "was complete; index rewritten, 910 messages" in fixed.stdout
+    assert fixed.returncode == 0
+    assert "was complete; metadata.yaml rewritten, 910 messages" in fixed.stdout
     assert cli("bag", "check", str(folder)).returncode == 0
 
 
 def test_not_a_bag(tmp_path):
     out = cli("bag", "recover", str(tmp_path))
-    assert (
-        out.returncode == 2 and "expected one .mcap file in the bag folder, found 0" in out.stderr
-    )
+    assert out.returncode == 2 and f"{tmp_path} holds no .mcap file" in out.stderr

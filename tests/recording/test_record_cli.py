@@ -182,6 +182,29 @@ def test_no_terminal_and_no_duration_is_one_line(tmp_path, ros_env):
     assert "Traceback" not in proc.stderr
 
 
+def record_cli(ros_env, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [AUDIO_VLA, "record", "--task", "S5GO", "--instruction", "x", "--duration", "1", *args],
+        capture_output=True, text=True, timeout=30, env=ros_env,
+    )
+
+
+def test_out_with_attach_is_refused_with_the_way_to_do_it(tmp_path, ros_env):
+    proc = record_cli(ros_env, "--attach", "--out", str(tmp_path))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "an attached recorder writes to its own output_dir" in proc.stderr
+    assert "--set recorder.output_dir=DIR" in proc.stderr
+
+
+def test_set_reaches_the_profile_record_starts(tmp_path, ros_env):
+    attached = record_cli(ros_env, "--attach", "--set", "workcell.task=S5GO")
+    assert attached.returncode == 2 and "give it to `audio-vla up PROFILE --set" in attached.stderr
+    proc = record_cli(ros_env, "--profile", "workcell-teleop", "--out", str(tmp_path),
+                      "--set", "nosuch.task=S5GO")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "nosuch" in proc.stderr, proc.stderr
+
+
 def test_sigterm_closes_the_episode_and_the_graph(spawn, tmp_path, ros_env):
     out = tmp_path / "bags"
     profile = graph_profile(tmp_path)

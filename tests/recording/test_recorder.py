@@ -27,8 +27,8 @@ AUDIO = "/contact_mic/audio"
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
-def start_graph(spawn, out: Path):
-    generator = spawn(
+def spawn_generator(spawn):
+    return spawn(
         [
             str(BIN / "signal_generator_node"),
             "--ros-args",
@@ -39,17 +39,19 @@ def start_graph(spawn, out: Path):
         ],
         name="generator",
     )
-    recorder = spawn(
-        [
-            str(BIN / "recorder_node"),
-            "--ros-args",
-            "-p",
-            f"output_dir:={out}",
-            "-p",
-            f"topics:=[{IMAGE}, {AUDIO}]",
-        ],
+
+
+def spawn_recorder(spawn, out: Path, *params: str):
+    args = [f"output_dir:={out}", f"topics:=[{IMAGE}, {AUDIO}]", *params]
+    return spawn(
+        [str(BIN / "recorder_node"), "--ros-args", *(x for a in args for x in ("-p", a))],
         name="recorder",
     )
+
+
+def start_graph(spawn, out: Path, *params: str):
+    generator = spawn_generator(spawn)
+    recorder = spawn_recorder(spawn, out, *params)
     wait_for(
         lambda: recorder.output().count("subscribed to") == 2,
         20,
@@ -68,8 +70,9 @@ def start_episode(probe, task="S5GO"):
     return Path(response.message)
 
 
-def test_episode_bag_reads_back_with_rosbags_and_mcap(spawn, probe, tmp_path):
-    _, recorder = start_graph(spawn, tmp_path / "bags")
+@pytest.mark.parametrize("receive_thread", ["true", "false"], ids=["receiver", "executor"])
+def test_episode_bag_reads_back_with_rosbags_and_mcap(spawn, probe, tmp_path, receive_thread):
+    _, recorder = start_graph(spawn, tmp_path / "bags", f"receive_thread:={receive_thread}")
     folder = start_episode(probe)
     assert folder.parent.parent.name == "S5GO" and folder.parent.parent.parent == tmp_path / "bags"
     time.sleep(5.0)
@@ -87,6 +90,9 @@ def test_episode_bag_reads_back_with_rosbags_and_mcap(spawn, probe, tmp_path):
         and custom["audio_vla.notes"] == "clean"
     )
     assert custom["audio_vla.method"] == "teleop" and custom["audio_vla.condition"] == ""
+    # No TCR node in this graph: recorded unscored, and said so.
+    assert custom["audio_vla.tcr_note"] == "no TCR node (/tcr/start_episode is not offered)"
+    assert "not scored: no TCR node" in recorder.output()
 
     with AnyReader([folder], default_typestore=types.typestore()) as reader:
         by_topic = {c.topic: c for c in reader.connections}
@@ -106,9 +112,12 @@ def test_episode_bag_reads_back_with_rosbags_and_mcap(spawn, probe, tmp_path):
     assert np.all(np.diff(counters) == 1), "images missing from the bag"
     assert np.all(np.diff(firsts) == 1764), "audio chunks missing from the bag"
     for topic, rate in ((IMAGE, 30.0), (AUDIO, 25.0)):
-        span = (times[topic][-1] - times[topic][0]) / 1e9
-        assert (len(times[topic]) - 1) / span == pytest.approx(rate, rel=0.05)
-        assert span > 4.5
+        # Fitted over the whole episode: a source that stalled once and caught up in a burst
+        # at either end (seen: audio read 26.8/s from first to last) keeps its true rate.
+        arrivals = np.array(times[topic]) / 1e9
+        slope = np.polyfit(np.arange(arrivals.size), arrivals - arrivals[0], 1)[0]
+        assert 1.0 / slope == pytest.approx(rate, rel=0.05)
+        assert arrivals[-1] - arrivals[0] > 4.5
 
     # An independent reader: mcap with its ROS 2 decoder, through the file's own index.
     with (folder / f"{folder.name}_0.mcap").open("rb") as f:
@@ -122,6 +131,42 @@ def test_episode_bag_reads_back_with_rosbags_and_mcap(spawn, probe, tmp_path):
             "audio_vla_msgs/msg/AudioChunk",
         }
     assert "episode S5GO_" in recorder.output() and "Traceback" not in recorder.output()
+
+
+def test_topics_appearing_during_an_episode_are_recorded(spawn, probe, tmp_path):
+    recorder = spawn_recorder(spawn, tmp_path / "bags")
+    wait_for(lambda: "topics into" in recorder.output(), 20, "recorder up")
+    folder = start_episode(probe)
+    spawn_generator(spawn)
+    wait_for(lambda: recorder.output().count("subscribed to") == 2, 20, "subscriptions")
+    time.sleep(2.0)
+    stop = probe.call(StopEpisode, "/recorder/stop_episode", StopEpisode.Request(success=True))
+    assert stop.accepted, stop.message
+    meta = yaml.safe_load((folder / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert "audio_vla.error" not in meta["custom_data"]
+    with AnyReader([folder], default_typestore=types.typestore()) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        firsts = [
+            reader.deserialize(raw, c.msgtype).first_frame
+            for c, _, raw in reader.messages()
+            if c.topic == AUDIO
+        ]
+    assert counts[IMAGE] >= 30 and counts[AUDIO] >= 25, counts
+    assert np.all(np.diff(firsts) == 1764)
+    assert "Traceback" not in recorder.output()
+
+
+def test_messages_over_the_queue_limit_are_dropped_and_counted(spawn, probe, tmp_path):
+    # A zero limit: while anything waits for the disk, what arrives is dropped.
+    _, recorder = start_graph(spawn, tmp_path / "bags", "queue_limit_mb:=0")
+    folder = start_episode(probe)
+    time.sleep(2.0)
+    stop = probe.call(StopEpisode, "/recorder/stop_episode", StopEpisode.Request(success=True))
+    assert stop.accepted, stop.message
+    meta = yaml.safe_load((folder / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    dropped = int(meta["custom_data"]["audio_vla.dropped_messages"])
+    assert dropped > 0 and meta["message_count"] > 0
+    assert "disk too slow: 1 messages dropped" in recorder.output()
 
 
 def test_second_start_is_refused_and_stop_without_episode(spawn, probe, tmp_path):

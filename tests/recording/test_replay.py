@@ -67,7 +67,10 @@ def test_replay_keeps_the_recorded_intervals(probe, ros_env, tmp_path):
     )
     assert np.percentile(errors_ms, 50) < 0.5 and np.percentile(errors_ms, 90) < 2.0
     bag_times = {c.clock.sec * 10**9 + c.clock.nanosec for c in clocks.messages}
-    assert {times[i] for i in indices} <= bag_times  # /clock carries each message's bag time
+    # /clock carries each message's bag time, from the first /clock that discovery let through
+    # (its subscription can match later than /chatter's).
+    clocked = {times[i] for i in indices if times[i] >= min(bag_times)}
+    assert clocked <= bag_times and len(clocked) >= 30
 
 
 def test_rate_scales_the_timing(probe, ros_env, tmp_path):

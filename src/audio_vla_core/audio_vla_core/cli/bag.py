@@ -19,7 +19,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     recover = verbs.add_parser("recover", help="re-index a bag whose recorder died")
     for verb, func in ((info, run_info), (check, run_check), (recover, run_recover)):
-        verb.add_argument("bag", type=Path, help="bag folder (with metadata.yaml and one .mcap)")
+        verb.add_argument("bag", type=Path, help="bag folder (metadata.yaml and its .mcap files)")
         verb.set_defaults(func=func)
 
 
@@ -83,10 +83,10 @@ def run_recover(args: argparse.Namespace) -> int:
     from audio_vla_core.recording.recover import recover
 
     result = recover(args.bag)
-    state = (
-        "was complete; index rewritten"
-        if result.complete
-        else "recovered to its last complete chunk"
-    )
-    print(f"{result.folder}: {state}, {result.messages} messages; original kept as *.mcap.orig")
+    if result.complete:
+        print(f"{result.folder}: was complete; metadata.yaml rewritten, "
+              f"{result.messages} messages")
+    else:
+        print(f"{result.folder}: recovered to its last complete chunk, {result.messages} "
+              f"messages; re-indexed {', '.join(result.rewritten)} (original kept as *.mcap.orig)")
     return 0

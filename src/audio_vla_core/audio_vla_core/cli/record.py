@@ -16,6 +16,7 @@ import tty
 from datetime import datetime
 from pathlib import Path
 
+from audio_vla_core.cli.up import add_overrides
 from audio_vla_core.errors import ConfigError
 
 RECORDER = "/recorder"
@@ -40,8 +41,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--attach", action="store_true", help="use a graph that is already running")
     p.add_argument("--episodes", type=int, default=1, metavar="N")
     p.add_argument("--duration", type=float, metavar="S", help="unattended: S seconds per episode")
-    p.add_argument("--out", type=Path, default=Path("bags"), help="bag root (default bags/)")
+    p.add_argument("--out", type=Path, help="bag root (default bags/); an attached recorder "
+                   "writes to its own output_dir")
     p.add_argument("--operator", default=os.environ.get("USER", ""))
+    add_overrides(p)
     p.set_defaults(func=run)
 
 
@@ -134,7 +137,7 @@ def _start_graph(args: argparse.Namespace, log_path: Path):
     from audio_vla_core.launch.supervisor import Supervisor
 
     profile = load_profile(
-        args.profile, find_workspace(), [f"recorder.output_dir={args.out.resolve()}"]
+        args.profile, find_workspace(), [*args.set, f"recorder.output_dir={args.out.resolve()}"]
     )
     log = log_path.open("w")
     supervisor = Supervisor(profile, out=log)
@@ -184,10 +187,19 @@ def run(args: argparse.Namespace) -> int:
     interactive = args.duration is None
     if interactive and not sys.stdin.isatty():
         raise ConfigError("no terminal to read keys from: give --duration S for an unattended run")
+    if args.attach and args.out is not None:
+        raise ConfigError(
+            "--out applies to a graph that record starts; an attached recorder writes to its "
+            "own output_dir (start it with `audio-vla up PROFILE --set recorder.output_dir=DIR`)"
+        )
+    if args.attach and args.set:
+        raise ConfigError("--set applies to a graph that record starts; give it to "
+                          "`audio-vla up PROFILE --set ...` for the graph you attach to")
     console = Console(highlight=False)
-    args.out.mkdir(parents=True, exist_ok=True)
     graph = None
     if not args.attach:
+        args.out = (args.out or Path("bags")).resolve()
+        args.out.mkdir(parents=True, exist_ok=True)
         log_path = args.out / f"record-{datetime.now():%Y%m%d-%H%M%S}.log"
         graph = _start_graph(args, log_path)
         console.print(f"started profile '{args.profile}'; node logs in {log_path}")
@@ -195,7 +207,7 @@ def run(args: argparse.Namespace) -> int:
     # is closed and the graph this command started is shut down, not orphaned.
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     client = _RosRecorder(args.task, args.instruction, args.operator)
-    session = Session(client, args.out.resolve(), args.episodes, console.print)
+    session = Session(client, args.out, args.episodes, console.print)
     try:
         client.wait_ready()
         if interactive:
@@ -212,7 +224,8 @@ def run(args: argparse.Namespace) -> int:
             thread.join(timeout=10)
             log.close()
     ok = sum(1 for _, success in session.done if success)
-    console.print(f"{len(session.done)} episode(s) recorded, {ok} successful, in {args.out}")
+    where = args.out or "the attached recorder's output_dir"
+    console.print(f"{len(session.done)} episode(s) recorded, {ok} successful, in {where}")
     for episode_id, success in session.done:
         console.print(f"  {episode_id}: {'success' if success else 'failure'}")
     return 0

@@ -1,7 +1,8 @@
-"""Random access to one episode's MCAP file through its chunk index.
+"""Random access to one episode's MCAP files through their chunk indexes.
 
-A message is located by (chunk, offset): the chunk's place in the summary's chunk index and
-the byte offset of its record inside the decompressed chunk. Reading a message decompresses
+A message is located by (chunk, offset): the chunk's place among the bag's chunks (file by
+file, in file order; a split bag has several files) and the byte offset of its record inside
+the decompressed chunk. Reading a message decompresses
 only its chunk (the mcap library reads the index and decompresses), and the last few
 decompressed chunks are kept, because the images and audio of one step, and of neighbouring
 steps, sit in the same few chunks. Payloads are memoryviews into the cached chunk: an image
@@ -13,7 +14,7 @@ from __future__ import annotations
 import os
 import struct
 from collections import OrderedDict
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import BinaryIO, NamedTuple
 
@@ -32,7 +33,7 @@ _MESSAGE = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish tim
 
 
 class Locator(NamedTuple):
-    chunk: int  # position in the chunk index, in file order
+    chunk: int  # position among the bag's chunks: its files in order, each in file order
     offset: int  # byte offset of the message record in the decompressed chunk
 
 
@@ -42,47 +43,61 @@ class RawMessage(NamedTuple):
     data: memoryview
 
 
-class BagFile:
-    """An open MCAP file; handles are per process (reopened after a fork, e.g. in workers)."""
+class _Chunk(NamedTuple):
+    file: int
+    index: ChunkIndex
 
-    def __init__(self, path: Path, cache_chunks: int = 8) -> None:
-        self.path = path
+
+class BagFile:
+    """A bag's open MCAP files (one, or a split bag's several, in order); handles are per
+    process (reopened after a fork, e.g. in DataLoader workers)."""
+
+    def __init__(self, paths: Sequence[Path], cache_chunks: int = 8) -> None:
+        self.paths = list(paths)
+        self.folder = self.paths[0].parent  # for messages
         self.cache_chunks = cache_chunks
         self.chunks_decoded = 0
         self.bytes_read = 0
-        self._file: BinaryIO | None = None
+        self._files: list[BinaryIO] = []
         self._pid = -1
         self._cache: OrderedDict[int, memoryview] = OrderedDict()
         self._open()
 
     def _open(self) -> None:
-        recover = f"if its recorder died, run `audio-vla bag recover {self.path.parent}`"
+        self._chunks: list[_Chunk] = []
+        self._topics: list[dict[int, str]] = []  # per file: channel id -> topic
+        self.types: dict[str, str] = {}
+        for number, path in enumerate(self.paths):
+            summary = self._summary(path)
+            self._chunks += [_Chunk(number, c) for c in
+                             sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)]
+            self._topics.append({cid: ch.topic for cid, ch in summary.channels.items()})
+            self.types.update({
+                ch.topic: summary.schemas[ch.schema_id].name if ch.schema_id else ""
+                for ch in summary.channels.values()
+            })
+        self._pid = os.getpid()
+
+    def _summary(self, path: Path):
+        recover = f"if its recorder died, run `audio-vla bag recover {path.parent}`"
         try:
-            self._file = self.path.open("rb")
-            summary = make_reader(self._file).get_summary()
+            self._files.append(path.open("rb"))
+            summary = make_reader(self._files[-1]).get_summary()
         except OSError as e:
             self.close()
-            raise DatasetError(f"cannot read {self.path}: {e.strerror or e}") from e
+            raise DatasetError(f"cannot read {path}: {e.strerror or e}") from e
         except (McapError, struct.error) as e:
             self.close()
-            raise DatasetError(f"{self.path} has no readable index; {recover}") from e
+            raise DatasetError(f"{path} has no readable index; {recover}") from e
         if summary is None or not summary.chunk_indexes:
             self.close()
-            raise DatasetError(f"{self.path} has no chunk index; {recover}")
-        self._pid = os.getpid()
-        self._chunks: list[ChunkIndex] = sorted(
-            summary.chunk_indexes, key=lambda c: c.chunk_start_offset
-        )
-        self.topics = {cid: ch.topic for cid, ch in summary.channels.items()}
-        self.types = {
-            ch.topic: summary.schemas[ch.schema_id].name if ch.schema_id else ""
-            for ch in summary.channels.values()
-        }
+            raise DatasetError(f"{path} has no chunk index; {recover}")
+        return summary
 
     def close(self) -> None:
-        """Close the file; safe to repeat. Reading again reopens it."""
-        file, self._file = self._file, None
-        if file is not None:
+        """Close the files; safe to repeat. Reading again reopens them."""
+        files, self._files = self._files, []
+        for file in files:
             file.close()
         self._cache.clear()
 
@@ -93,28 +108,29 @@ class BagFile:
         self.close()
 
     def __getstate__(self) -> dict:
-        """Pickled (to DataLoader workers) without the file handle or decoded chunks."""
-        return {**self.__dict__, "_file": None, "_pid": -1, "_cache": OrderedDict()}
+        """Pickled (to DataLoader workers) without the file handles or decoded chunks."""
+        return {**self.__dict__, "_files": [], "_pid": -1, "_cache": OrderedDict()}
 
     @property
     def chunk_count(self) -> int:
         return len(self._chunks)
 
     def _chunk(self, number: int) -> memoryview:
-        if self._file is None or self._pid != os.getpid():
+        if not self._files or self._pid != os.getpid():
             self.close()
             self._open()
         data = self._cache.get(number)
         if data is not None:
             self._cache.move_to_end(number)
             return data
-        index = self._chunks[number]
+        file, index = self._chunks[number]
         try:
-            self._file.seek(index.chunk_start_offset + CHUNK_PREFIX)
-            stream, length = get_chunk_data_stream(Chunk.read(ReadDataStream(self._file)))
-            data = memoryview(stream.read(length))
+            stream = self._files[file]
+            stream.seek(index.chunk_start_offset + CHUNK_PREFIX)
+            chunk, length = get_chunk_data_stream(Chunk.read(ReadDataStream(stream)))
+            data = memoryview(chunk.read(length))
         except (OSError, McapError, ValueError) as e:
-            raise DatasetError(f"{self.path}: chunk {number} is unreadable: {e}") from e
+            raise DatasetError(f"{self.paths[file]}: chunk {number} is unreadable: {e}") from e
         self.chunks_decoded += 1
         self.bytes_read += index.chunk_length
         self._cache[number] = data
@@ -124,8 +140,9 @@ class BagFile:
 
     def scan(self) -> Iterator[RawMessage]:
         """Every message once, chunk by chunk in file order (for building an index)."""
-        for number in range(len(self._chunks)):
+        for number, (file, _) in enumerate(self._chunks):
             data = self._chunk(number)
+            topics = self._topics[file]
             offset = 0
             while offset < len(data):
                 opcode, length = _RECORD.unpack_from(data, offset)
@@ -133,7 +150,7 @@ class BagFile:
                     channel = _MESSAGE.unpack_from(data, offset + _RECORD.size)[0]
                     payload = data[offset + _RECORD.size + _MESSAGE.size :
                                    offset + _RECORD.size + length]
-                    yield RawMessage(self.topics[channel], Locator(number, offset), payload)
+                    yield RawMessage(topics[channel], Locator(number, offset), payload)
                 offset += _RECORD.size + length
 
     def read(self, locator: Locator) -> memoryview:
@@ -141,6 +158,6 @@ class BagFile:
         data = self._chunk(locator.chunk)
         opcode, length = _RECORD.unpack_from(data, locator.offset)
         if opcode != Opcode.MESSAGE:
-            raise DatasetError(f"{self.path}: no message at {locator}; the index is stale")
+            raise DatasetError(f"{self.folder}: no message at {locator}; the index is stale")
         start = locator.offset + _RECORD.size
         return data[start + _MESSAGE.size : start + length]

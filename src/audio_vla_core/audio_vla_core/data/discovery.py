@@ -14,12 +14,12 @@ def is_bag(folder: Path) -> bool:
     return (folder / METADATA_FILE).is_file() or any(folder.glob("*.mcap"))
 
 
-def find_bags(patterns: Iterable[str]) -> list[Path]:
+def find_bags(patterns: Iterable[str | Path]) -> list[Path]:
     """Bag folders matched by each pattern (``**`` recurses); a matched folder that is not a
     bag is searched below for bags, so ``bags/`` means every episode under it. Each pattern
     must find at least one bag; the result is sorted and without repeats."""
     found: set[Path] = set()
-    for pattern in patterns:
+    for pattern in map(str, patterns):
         matched: set[Path] = set()
         for name in glob.glob(str(Path(pattern).expanduser()), recursive=True):
             path = Path(name)
@@ -32,8 +32,16 @@ def find_bags(patterns: Iterable[str]) -> list[Path]:
             else:
                 matched.update(p.parent.resolve() for p in path.rglob(METADATA_FILE))
         if not matched:
-            raise ConfigError(f"no bags match {pattern!r}")
+            raise ConfigError(_nothing_found(pattern))
         found |= matched
     if not found:
         raise ConfigError("no bag patterns given")
     return sorted(found)
+
+
+def _nothing_found(pattern: str) -> str:
+    if any(c in pattern for c in "*?["):
+        return f"no bags match {pattern!r}"
+    if Path(pattern).expanduser().is_dir():
+        return f"{pattern}: no rosbag2 bag ({METADATA_FILE}) in or below it"
+    return f"{pattern}: no such bag folder"

@@ -20,6 +20,8 @@ from audio_vla_core.data.bagfile import BagFile, Locator
 from audio_vla_core.data.errors import DatasetError
 from audio_vla_core.data.spec import NS, DatasetSpec
 from audio_vla_core.recording import types
+from audio_vla_core.recording.errors import BagError
+from audio_vla_core.recording.files import bag_files
 from audio_vla_core.recording.inspect import read_metadata
 
 IMAGE_TYPE = "sensor_msgs/msg/Image"
@@ -62,7 +64,7 @@ class EpisodeIndex:
     """
 
     folder: Path
-    mcap: Path
+    files: tuple[Path, ...]  # the bag's MCAP files, in order
     episode_id: str
     task: str
     instruction: str
@@ -101,11 +103,11 @@ class _Collector:
     def check_types(self) -> None:
         missing = [t for t in self.wanted if t not in self.bag.types]
         if missing:
-            raise DatasetError(f"{self.bag.path.parent} has no {', '.join(missing)} "
+            raise DatasetError(f"{self.bag.folder} has no {', '.join(missing)} "
                                f"(a training episode needs cameras, audio, proprio and leader)")
         for topic, expected in self.wanted.items():
             if self.bag.types[topic] != expected:
-                raise DatasetError(f"{self.bag.path.parent}: {topic} is "
+                raise DatasetError(f"{self.bag.folder}: {topic} is "
                                    f"{self.bag.types[topic]}, expected {expected}")
 
     def add(self, topic: str, locator: Locator, data: memoryview) -> None:
@@ -119,16 +121,20 @@ class _Collector:
                                      msg.frames))
         elif kind == JOINT_TYPE:
             msg = self.store.deserialize_cdr(data, JOINT_TYPE)
-            self.rows[topic].append((header_stamp_ns(data), self._positions(topic, msg)))
+            positions = self._positions(topic, msg)
+            # A joint not known yet is NaN (the driver's leader gripper before its first
+            # target): such a state is incomplete and counts as not there.
+            if np.isfinite(positions).all():
+                self.rows[topic].append((header_stamp_ns(data), positions))
 
     def _check_audio(self, msg: Any) -> None:
         spec = self.spec
         if msg.sample_rate != spec.sample_rate or msg.channels != spec.audio_channels:
             raise DatasetError(
-                f"{self.bag.path.parent}: audio is {msg.sample_rate} Hz x {msg.channels} ch, "
+                f"{self.bag.folder}: audio is {msg.sample_rate} Hz x {msg.channels} ch, "
                 f"the dataset expects {spec.sample_rate} Hz x {spec.audio_channels} ch")
         if len(msg.data) != msg.frames * msg.channels:
-            raise DatasetError(f"{self.bag.path.parent}: an audio chunk holds {len(msg.data)} "
+            raise DatasetError(f"{self.bag.folder}: an audio chunk holds {len(msg.data)} "
                                f"samples for {msg.frames} frames x {msg.channels} channels")
 
     def _positions(self, topic: str, msg: Any) -> np.ndarray:
@@ -137,7 +143,7 @@ class _Collector:
         if known is None or known[0] != names:
             missing = [j for j in self.spec.joint_names if j not in names]
             if missing:
-                raise DatasetError(f"{self.bag.path.parent}: {topic} lacks joint(s) "
+                raise DatasetError(f"{self.bag.folder}: {topic} lacks joint(s) "
                                    f"{', '.join(missing)} (has {', '.join(names) or 'none'})")
             known = (names, [names.index(j) for j in self.spec.joint_names])
             self._joint_order[topic] = known
@@ -161,7 +167,7 @@ class _Collector:
     def _sorted(self, topic: str) -> list[tuple]:
         rows = self.rows[topic]
         if not rows:
-            raise DatasetError(f"{self.bag.path.parent}: {topic} has no messages")
+            raise DatasetError(f"{self.bag.folder}: {topic} has no messages")
         return sorted(rows, key=lambda r: r[0])
 
 
@@ -169,12 +175,11 @@ def _episode_keys(folder: Path) -> dict[str, str]:
     return {str(k): str(v) for k, v in (read_metadata(folder).get("custom_data") or {}).items()}
 
 
-def _bag_file(folder: Path) -> Path:
-    files = sorted(folder.glob("*.mcap"))
-    if len(files) != 1:
-        raise DatasetError(f"{folder}: expected one .mcap file in the bag folder, "
-                           f"found {len(files)}")
-    return files[0]
+def episode_files(folder: Path) -> tuple[Path, ...]:
+    try:
+        return tuple(bag_files(folder))
+    except BagError as e:
+        raise DatasetError(str(e)) from None
 
 
 def build_index(folder: Path, spec: DatasetSpec) -> EpisodeIndex:
@@ -183,8 +188,8 @@ def build_index(folder: Path, spec: DatasetSpec) -> EpisodeIndex:
     instruction = keys.get("audio_vla.instruction", "").strip()
     if not instruction:
         raise DatasetError(f"{folder}: metadata.yaml has no audio_vla.instruction")
-    path = _bag_file(folder)
-    with BagFile(path) as bag:
+    files = episode_files(folder)
+    with BagFile(files) as bag:
         collect = _Collector(bag, spec)
         collect.check_types()
         for message in bag.scan():
@@ -207,7 +212,7 @@ def build_index(folder: Path, spec: DatasetSpec) -> EpisodeIndex:
     success = keys.get("audio_vla.success")
     return EpisodeIndex(
         folder=folder,
-        mcap=path,
+        files=files,
         episode_id=keys.get("audio_vla.episode_id") or folder.name,
         task=keys.get("audio_vla.task", ""),
         instruction=instruction,

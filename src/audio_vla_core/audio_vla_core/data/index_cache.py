@@ -17,17 +17,23 @@ from pathlib import Path
 
 import numpy as np
 
-from audio_vla_core.data.index import AudioStream, EpisodeIndex, Stream, build_index
+from audio_vla_core.data.index import (
+    AudioStream,
+    EpisodeIndex,
+    Stream,
+    build_index,
+    episode_files,
+)
 from audio_vla_core.data.spec import DatasetSpec
 from audio_vla_core.recording.metadata import METADATA_FILE
 
-FORMAT = 1
+FORMAT = 3  # 2: joint states with a NaN position are left out; 3: split bags (several files)
 _SCALARS = ("episode_id", "task", "instruction", "success", "start_ns", "step_ns")
 
 
 def entry_name(folder: Path, spec: DatasetSpec) -> str:
-    mcap = sorted(folder.glob("*.mcap"))
-    stat = [(str(p.resolve()), p.stat().st_size, p.stat().st_mtime_ns) for p in mcap]
+    stat = [(str(p.resolve()), p.stat().st_size, p.stat().st_mtime_ns)
+            for p in episode_files(folder)]
     meta = folder / METADATA_FILE
     key = {"format": FORMAT, "files": stat, "spec": dataclasses.asdict(spec) | {"image_size": 0},
            "metadata": meta.stat().st_mtime_ns if meta.is_file() else None}
@@ -44,7 +50,8 @@ def _arrays(index: EpisodeIndex) -> dict[str, np.ndarray]:
         arrays[f"cameras/{camera}/locators"] = stream.locators
         arrays[f"frame_rows/{camera}"] = index.frame_rows[camera]
     meta = {k: getattr(index, k) for k in _SCALARS}
-    meta.update(folder=str(index.folder), mcap=str(index.mcap), cameras=list(index.cameras))
+    meta.update(folder=str(index.folder), files=[str(f) for f in index.files],
+                cameras=list(index.cameras))
     arrays["meta"] = np.array(json.dumps(meta))
     return arrays
 
@@ -54,7 +61,7 @@ def _index(arrays: dict[str, np.ndarray]) -> EpisodeIndex:
     cameras = meta.pop("cameras")
     return EpisodeIndex(
         folder=Path(meta.pop("folder")),
-        mcap=Path(meta.pop("mcap")),
+        files=tuple(Path(f) for f in meta.pop("files")),
         cameras={c: Stream(arrays[f"cameras/{c}/stamps"], arrays[f"cameras/{c}/locators"])
                  for c in cameras},
         audio=AudioStream(**{f.name: arrays[f"audio/{f.name}"]

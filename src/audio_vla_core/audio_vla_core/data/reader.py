@@ -23,7 +23,7 @@ class EpisodeReader:
     def __init__(self, episode: EpisodeIndex, spec: DatasetSpec, cache_chunks: int = 8) -> None:
         self.episode = episode
         self.spec = spec
-        self.bag = BagFile(episode.mcap, cache_chunks)
+        self.bag = BagFile(episode.files, cache_chunks)
         self._store = types.typestore()
         shortest = max(1, int(episode.audio.frames.min()))
         # chunks that can overlap one window, plus the one the window's end is mapped through

@@ -4,6 +4,7 @@ message): rates, gaps, audio `first_frame` jumps, camera drops, leader/follower 
 from __future__ import annotations
 
 import struct
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -68,8 +69,9 @@ def _stamp_ns(raw: bytes) -> int:
     return sec * 10**9 + nsec
 
 
-def _coverage(times: dict[str, list[int]], start: int, end: int) -> float | None:
-    if FOLLOWER not in times and LEADER not in times:
+def _coverage(topics: Iterable[str], times: dict[str, list[int]], start: int,
+              end: int) -> float | None:
+    if FOLLOWER not in topics and LEADER not in topics:
         return None
     steps = max(1, (end - start) // STEP_NS)
     covered = np.ones(steps, bool)
@@ -104,6 +106,8 @@ def check(folder: Path) -> BagCheck:
         raise BagError(f"cannot read {folder}: {e}") from e
     start = meta["starting_time"]["nanoseconds_since_epoch"]
     duration = meta["duration"]["nanoseconds"]
+    for name in topics.keys() - times.keys():
+        topics[name].problems.append("no messages recorded")
     for name, t in times.items():
         report = topics[name]
         t_arr = np.asarray(t)
@@ -130,4 +134,5 @@ def check(folder: Path) -> BagCheck:
                 topics[name].problems.append(
                     f"about {dropped} frame(s) dropped in {len(gaps)} gap(s)"
                 )
-    return BagCheck(folder, duration / 1e9, topics, _coverage(times, start, start + duration))
+    coverage = _coverage(topics, times, start, start + duration)
+    return BagCheck(folder, duration / 1e9, topics, coverage)

@@ -23,8 +23,31 @@ class TopicRecord:
 
 
 @dataclass
+class FileRecord:
+    """One MCAP file of a (possibly split) bag: its name in the folder, span and count."""
+
+    path: str
+    start_ns: int = 0
+    end_ns: int = 0
+    count: int = 0
+
+    def add(self, log_time_ns: int) -> None:
+        self.start_ns = log_time_ns if not self.count else min(self.start_ns, log_time_ns)
+        self.end_ns = max(self.end_ns, log_time_ns)
+        self.count += 1
+
+    def document(self) -> dict[str, Any]:
+        return {
+            "path": self.path,
+            "starting_time": {"nanoseconds_since_epoch": self.start_ns},
+            "duration": {"nanoseconds": max(0, self.end_ns - self.start_ns)},
+            "message_count": self.count,
+        }
+
+
+@dataclass
 class BagSummary:
-    file_name: str
+    files: list[FileRecord]
     topics: list[TopicRecord]
     start_ns: int = 0
     end_ns: int = 0
@@ -41,7 +64,7 @@ class BagSummary:
             "rosbag2_bagfile_information": {
                 "version": VERSION,
                 "storage_identifier": "mcap",
-                "relative_file_paths": [self.file_name],
+                "relative_file_paths": [f.path for f in self.files],
                 "duration": {"nanoseconds": duration},
                 "starting_time": {"nanoseconds_since_epoch": self.start_ns},
                 "message_count": self.message_count,
@@ -62,14 +85,7 @@ class BagSummary:
                 # `--storage-preset-profile zstd_fast`, so rosbag2 sees no file compression.
                 "compression_format": "",
                 "compression_mode": "",
-                "files": [
-                    {
-                        "path": self.file_name,
-                        "starting_time": {"nanoseconds_since_epoch": self.start_ns},
-                        "duration": {"nanoseconds": duration},
-                        "message_count": self.message_count,
-                    }
-                ],
+                "files": [f.document() for f in self.files],
                 "custom_data": dict(self.custom_data) or None,
                 "ros_distro": "jazzy",
             }

@@ -37,7 +37,7 @@ def low_rates(rates: dict[str, float]) -> list[str]:
 @dataclass
 class Session:
     recorder: Recorder
-    root: Path
+    root: Path | None  # the recorder's bag root; None: an attached recorder's (from its bags)
     episodes: int
     log: Callable[[str], None]
     done: list[tuple[str, bool]] = field(default_factory=list)
@@ -79,7 +79,7 @@ class Session:
         episode_id, folder = self.current
         self.recorder.stop(False, "discarded for re-recording")
         self.current = None
-        trash = self.root / ".discarded"
+        trash = (self.root or folder.parents[2]) / ".discarded"  # <root>/<task>/<date>/<id>
         trash.mkdir(parents=True, exist_ok=True)
         if folder.exists():
             shutil.move(str(folder), str(trash / folder.name))

@@ -1,6 +1,7 @@
 """Publishing a bag's messages, serialized as recorded, on their recorded timing.
 
-Messages come in log-time order from the MCAP index; each is published when its offset from
+Messages come in log-time order from the MCAP index, file after file for a split bag; each is
+published when its offset from
 the first message, divided by ``rate``, has elapsed. The last millisecond before a message is
 spun rather than slept, so intervals match the recording to well under a millisecond on an idle
 machine. `/clock` carries the bag time for nodes run with ``use_sim_time``.
@@ -17,7 +18,7 @@ import yaml
 from mcap.reader import make_reader
 
 from audio_vla_core.recording.errors import BagError
-from audio_vla_core.recording.recover import mcap_file
+from audio_vla_core.recording.files import bag_files
 
 SPIN_S = 0.001
 
@@ -38,29 +39,31 @@ class Recorded:
 
 
 def topics(folder: Path) -> list[BagTopic]:
-    with mcap_file(folder).open("rb") as f:
-        summary = make_reader(f).get_summary()
-    if summary is None:
-        raise BagError(f"{folder} has no index; run `audio-vla bag recover {folder}`")
-    found = []
-    for channel in summary.channels.values():
-        qos = yaml.safe_load(channel.metadata.get("offered_qos_profiles", "[]")) or [{}]
-        found.append(
-            BagTopic(
+    """Every topic of the bag (of any of its files), once."""
+    found: dict[str, BagTopic] = {}
+    for path in bag_files(folder):
+        with path.open("rb") as f:
+            summary = make_reader(f).get_summary()
+        if summary is None:
+            raise BagError(f"{path} has no index; run `audio-vla bag recover {folder}`")
+        for channel in summary.channels.values():
+            qos = yaml.safe_load(channel.metadata.get("offered_qos_profiles", "[]")) or [{}]
+            found.setdefault(channel.topic, BagTopic(
                 channel.topic,
                 summary.schemas[channel.schema_id].name,
                 qos[0].get("reliability", "reliable") == "reliable",
                 qos[0].get("durability") == "transient_local",
-            )
-        )
-    return found
+            ))
+    return list(found.values())
 
 
 def messages(folder: Path, selected: Sequence[str] | None = None) -> Iterator[Recorded]:
-    with mcap_file(folder).open("rb") as f:
-        reader = make_reader(f)
-        for _, channel, message in reader.iter_messages(topics=selected, log_time_order=True):
-            yield Recorded(channel.topic, message.log_time, message.data)
+    for path in bag_files(folder):  # split files follow each other in time
+        with path.open("rb") as f:
+            reader = make_reader(f)
+            for _, channel, message in reader.iter_messages(topics=selected,
+                                                            log_time_order=True):
+                yield Recorded(channel.topic, message.log_time, message.data)
 
 
 def play(

@@ -23,3 +23,10 @@ AUDIO = QoSProfile(
 )
 IMAGE = qos_profile_sensor_data
 DIAGNOSTICS = QoSProfile(depth=10)
+# TCR scores: final ones reliable and kept for late subscribers (the last 10 episodes).
+TCR_FINAL = QoSProfile(
+    depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+TCR_LIVE = QoSProfile(
+    depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE
+)
