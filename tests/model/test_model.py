@@ -56,6 +56,19 @@ def test_only_adapters_projectors_and_heads_train(make_model) -> None:
                      "action_queries", "action_head"}
 
 
+def test_train_base_trains_every_backbone_weight_and_adapts_nothing_else(make_model) -> None:
+    base, full = make_model(), make_model(_with_train_base(preset("tiny")))
+    llm = {n for n in _names(full) if n.startswith("llm.")}
+    assert llm <= _trainable(full) and not any(is_lora_parameter(n) for n in llm)
+    assert _trainable(full) - llm == {n for n in _trainable(base) if not n.startswith("llm.")}
+
+
+def _with_train_base(config):
+    import dataclasses
+
+    return dataclasses.replace(config, llm=dataclasses.replace(config.llm, train_base=True))
+
+
 def test_vision_only_removes_the_audio_path_and_nothing_else(make_model, batch) -> None:
     full, ablated = make_model(), make_model(preset("tiny", vision_only=True))
     audio = {n for n in _names(full) if n.startswith(("audio.", "audio_projector."))}

@@ -56,6 +56,12 @@ def test_ablations_lora_rank_and_pretrained_paths_reach_the_model():
         ).vision_only
 
 
+def test_train_backbone_reaches_the_model():
+    assert config_from_dict({"data": ["b"], "train_backbone": True}, "x").model_config(
+        ).llm.train_base
+    assert not config_from_dict({"data": ["b"]}, "x").model_config().llm.train_base
+
+
 def test_an_invalid_audio_lora_rank_names_the_constraint():
     with pytest.raises(ConfigError, match="multiple of the trunk's groups"):
         config_from_dict({"data": ["b"], "preset": "paper", "lora_rank": 16}, "x").model_config()

@@ -128,7 +128,7 @@ def test_two_ddp_processes_take_the_same_steps_as_one(cli, bags, tmp_path):
 
 
 @pytest.mark.parametrize(("args", "message"), [
-    (["--data", "/nonexistent/bags"], "no bags match '/nonexistent/bags'"),
+    (["--data", "/nonexistent/bags"], "/nonexistent/bags: no such bag folder"),
     (["--set", "bach_size=4"], "unknown key 'bach_size' (did you mean 'batch_size'?)"),
     (["--preset", "huge"], "unknown model preset 'huge'"),
 ])

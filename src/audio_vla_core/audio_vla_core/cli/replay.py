@@ -32,10 +32,68 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="S",
         help="wait up to S s for every topic to have a subscriber before starting",
     )
+    evaluation = p.add_argument_group(
+        "open-loop evaluation (no ROS graph)",
+        "With --evaluate, the policy runs on every 25 Hz step of the bag's recorded observations "
+        "instead; per-joint L1 against the recorded leader actions is printed and written with "
+        "a plot to --out.",
+    )
+    evaluation.add_argument("--evaluate", type=Path, metavar="CHECKPOINT",
+                            help="checkpoint directory to evaluate")
+    evaluation.add_argument("--out", type=Path, metavar="DIR",
+                            help="results folder (default runs/eval/<bag name>)")
+    evaluation.add_argument("--device", default="cpu", help="cpu | cuda | cuda:N")
+    evaluation.add_argument("--batch-size", type=int, default=8, metavar="N")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.evaluate is not None:
+        return run_evaluation(args)
+    return run_replay(args)
+
+
+def run_evaluation(args: argparse.Namespace) -> int:
+    import json
+
+    from rich.console import Console
+    from rich.table import Table
+
+    from audio_vla_core.model.policy import Policy
+    from audio_vla_core.replay.evaluate import evaluate, plot
+
+    if args.batch_size < 1:
+        raise ConfigError(f"--batch-size must be >= 1, got {args.batch_size}")
+    if not args.bag.is_dir():
+        raise ConfigError(f"{args.bag} is not a bag folder")
+    out = args.out or Path("runs") / "eval" / args.bag.name
+    console = Console()
+    policy = Policy.from_checkpoint(args.evaluate, args.device)
+    with console.status("evaluating") as status:
+        result = evaluate(args.bag, policy, batch_size=args.batch_size,
+                          progress=lambda i, n: status.update(f"evaluating: step {i} of {n}"))
+    out.mkdir(parents=True, exist_ok=True)
+    summary = {"checkpoint": str(args.evaluate), **result.as_dict()}
+    (out / "evaluation.json").write_text(json.dumps(summary, indent=2) + "\n")
+    plot(result, out / "trajectories.png")
+    table = Table(title=f"{args.bag.name}: {len(result)} steps, chunks of "
+                        f"{result.predicted.shape[1]}")
+    table.add_column("joint")
+    table.add_column("L1 over the chunk", justify="right")
+    table.add_column("L1 of its first action", justify="right")
+    table.add_column("holding still (baseline)", justify="right")
+    for name, chunk, first, hold in zip(result.joint_names, result.per_joint_l1(),
+                                        result.first_action_l1(), result.hold_l1(), strict=True):
+        unit = "m" if name == "gripper" else "rad"
+        table.add_row(name, f"{chunk:.4f} {unit}", f"{first:.4f} {unit}", f"{hold:.4f} {unit}")
+    console.print(table)
+    console.print(f"{result.wall_s:.1f} s for {len(result) * result.step_s:.1f} s of episode "
+                  f"({result.realtime_factor:.1f}x real time); wrote {out}/evaluation.json "
+                  f"and {out}/trajectories.png")
+    return 0
+
+
+def run_replay(args: argparse.Namespace) -> int:
     import rclpy
     from rclpy.duration import Duration
     from rclpy.node import Node

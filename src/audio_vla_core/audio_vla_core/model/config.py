@@ -140,13 +140,16 @@ class AudioConfig:
 class LlmConfig:
     """The Llama backbone, its tokenizer and the prompt the instruction is wrapped in.
 
-    ``tokenizer`` defaults to the ``pretrained`` directory.
+    ``tokenizer`` defaults to the ``pretrained`` directory. ``train_base`` trains the
+    backbone's own weights instead of freezing them under LoRA: for a backbone learnt from
+    scratch (``tiny`` on a small dataset), whose random weights are not worth keeping.
     """
 
     hf_config: dict[str, Any] = field(default_factory=dict)
     pretrained: str | None = None
     tokenizer: str | None = None
     lora: LoraSpec | None = LoraSpec()
+    train_base: bool = False
     max_language_tokens: int = 64
     prompt: str = "In: What action should the robot take to {instruction}?\nOut:"
 

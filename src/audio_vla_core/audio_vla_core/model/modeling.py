@@ -64,7 +64,8 @@ class AudioVlaModel(nn.Module):
             (tower, cfg.vision.lora, f"vision tower {spec.family}")
             for tower, spec in zip(self.vision.towers, cfg.vision.towers, strict=True)
         ]
-        components.append((self.llm, cfg.llm.lora, "llm"))
+        if not cfg.llm.train_base:
+            components.append((self.llm, cfg.llm.lora, "llm"))
         if self.audio is not None:
             components.append((self.audio, cfg.audio.lora if cfg.audio_lora else None, "audio"))
         for module, spec, name in components:

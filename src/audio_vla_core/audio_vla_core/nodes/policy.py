@@ -11,22 +11,26 @@ import time
 from collections import deque
 
 import numpy as np
-from builtin_interfaces.msg import Duration
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from rclpy.time import Time
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from trajectory_msgs.msg import JointTrajectory
 
 from audio_vla_core.errors import ConfigError
 from audio_vla_core.policy.assembly import AgeLimits, Assembled, ObservationAssembler, Refused
 from audio_vla_core.policy.config import PolicyConfig
+from audio_vla_core.policy.grid import TickGrid
+from audio_vla_core.policy.model_input import (
+    arrived_image,
+    model_observation,
+    training_image_size,
+)
 from audio_vla_core.policy.worker import InferenceWorker
 from audio_vla_core.ros import diagnostics, qos
-from audio_vla_core.ros.conversions import msg_to_audio, msg_to_image
+from audio_vla_core.ros.conversions import chunk_to_msg, msg_to_audio, msg_to_image
 from audio_vla_core.ros.params import declare_config
 from audio_vla_core.ros.runtime import node_main
 from audio_vla_msgs.msg import AudioChunk
@@ -63,12 +67,13 @@ class PolicyNode(Node):
             AgeLimits(c.image_max_age, c.audio_max_age, c.joints_max_age),
         )
         self._index = {name: i for i, name in enumerate(c.joint_names)}
+        self._image_size = training_image_size(m)
         for camera, topic in zip(cameras, c.camera_topics, strict=True):
             self.create_subscription(
                 Image,
                 topic,
                 lambda msg, cam=camera: self.assembler.add_image(
-                    cam, stamp_ns(msg), msg_to_image(msg)
+                    cam, stamp_ns(msg), arrived_image(msg_to_image(msg), self._image_size)
                 ),
                 qos.IMAGE,
             )
@@ -84,9 +89,12 @@ class PolicyNode(Node):
         self._ages: deque[float] = deque(maxlen=200)
         self._chunks: deque[float] = deque(maxlen=100)
         self._refusals = 0
+        self._waiting = 0  # ticks before the first complete observation: start-up, not refusals
+        self._acted = False
         self._last_reasons: list[str] = []
         self._error = ""
         self._tick = 0
+        self._grid = TickGrid(round(1e9 / c.rate_hz))
         if c.warmup:
             self._warm_up()
         self.running = c.autostart and bool(self.instruction)
@@ -151,40 +159,32 @@ class PolicyNode(Node):
         self._tick += 1
         if (self._tick - 1) % self.config.replan_every:
             return
-        now = self.get_clock().now().nanoseconds
+        now = self._grid.at(self.get_clock().now().nanoseconds)
         result = self.assembler.assemble(now)
         if isinstance(result, Refused):
-            self._refusals += 1
+            if self._acted:
+                self._refusals += 1
+            else:
+                self._waiting += 1
             if result.reasons != self._last_reasons:
-                self.get_logger().warn("no chunk: " + "; ".join(result.reasons))
+                self.get_logger().warn(("no chunk: " if self._acted else "waiting for inputs: ")
+                                       + "; ".join(result.reasons))
             self._last_reasons = result.reasons
             return
         if self._last_reasons:
-            self.get_logger().info("inputs fresh again")
+            self.get_logger().info("inputs fresh again" if self._acted else "all inputs fresh")
+        self._acted = True
         self._last_reasons = []
         self._ages.append(max(result.ages_s.values()))
         self._worker.submit((result, self.instruction))
 
     def _predict(self, job: tuple[Assembled, str]) -> np.ndarray:
-        from audio_vla_core.model.observation import Observation
-
         obs, instruction = job
-        return self.policy.predict(Observation(obs.images, obs.audio, obs.proprio, instruction))
+        return self.policy.predict(model_observation(obs, instruction, self._image_size))
 
     def _publish_chunk(self, job: tuple[Assembled, str], chunk: np.ndarray, latency: float) -> None:
         obs, _ = job
-        period = 1.0 / self.config.rate_hz
-        msg = JointTrajectory()
-        msg.header.stamp = Time(nanoseconds=obs.stamp_ns).to_msg()
-        msg.joint_names = list(self.config.joint_names)
-        for k, action in enumerate(chunk):
-            t = k * period
-            msg.points.append(
-                JointTrajectoryPoint(
-                    positions=action.astype(float).tolist(),
-                    time_from_start=Duration(sec=int(t), nanosec=int(round((t % 1) * 1e9))),
-                )
-            )
+        msg = chunk_to_msg(chunk, obs.stamp_ns, self.config.joint_names, 1.0 / self.config.rate_hz)
         self._pub.publish(msg)
         self._error = ""
         self._latencies.append(latency)
@@ -215,6 +215,7 @@ class PolicyNode(Node):
         values = {
             "chunk_rate_hz": f"{chunk_rate:.2f}",
             "refusals": str(self._refusals),
+            "waiting_ticks": str(self._waiting),
             "replaced_observations": str(self._worker.replaced),
         }
         if self._latencies:
@@ -230,7 +231,8 @@ class PolicyNode(Node):
         elif self._error:
             level, message = diagnostics.ERROR, self._error
         elif self._last_reasons:
-            level, message = diagnostics.WARN, "no chunk: " + "; ".join(self._last_reasons)
+            waiting = "no chunk: " if self._acted else "waiting for inputs: "
+            level, message = diagnostics.WARN, waiting + "; ".join(self._last_reasons)
         else:
             level, message = diagnostics.OK, "running"
         status = diagnostics.status(level, f"{self.get_name()}: policy", message, values)

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
-from builtin_interfaces.msg import Time
+from builtin_interfaces.msg import Duration, Time
 from sensor_msgs.msg import Image
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from audio_vla_msgs.msg import AudioChunk
 
@@ -60,3 +63,22 @@ def msg_to_audio(msg: AudioChunk) -> np.ndarray:
             f"header says {msg.frames} frames x {msg.channels} channels"
         )
     return data.reshape(msg.frames, msg.channels)
+
+
+def chunk_to_msg(
+    chunk: np.ndarray, stamp_ns: int, joint_names: Sequence[str], period_s: float
+) -> JointTrajectory:
+    """A ``K x D`` action chunk as a trajectory: point k is due ``k * period_s`` after the
+    observation the chunk was predicted from (``header.stamp``)."""
+    msg = JointTrajectory()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
+    msg.joint_names = list(joint_names)
+    rows = np.asarray(chunk, dtype=np.float64).tolist()
+    for k, positions in enumerate(rows):
+        sec, nanosec = divmod(round(k * period_s * 1e9), 1_000_000_000)
+        msg.points.append(
+            JointTrajectoryPoint(
+                positions=positions, time_from_start=Duration(sec=sec, nanosec=nanosec)
+            )
+        )
+    return msg

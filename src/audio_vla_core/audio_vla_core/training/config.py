@@ -57,6 +57,7 @@ class TrainConfig:
     weight_decay: float = 0.0
     grad_clip: float = 1.0
     lora_rank: int | None = None
+    train_backbone: bool = False
     ablation: str = "none"
     seed: int = 0
     val_fraction: float = 0.1
@@ -103,6 +104,8 @@ class TrainConfig:
         config = preset(self.preset, **ABLATIONS[self.ablation])
         if self.lora_rank is not None:
             config = _with_lora_rank(config, self.lora_rank)
+        if self.train_backbone:
+            config = _replace(config, llm=_replace(config.llm, train_base=True))
         return _with_pretrained(config, self.pretrained)
 
 
