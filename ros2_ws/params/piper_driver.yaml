@@ -6,6 +6,7 @@ piper_driver:
     channel: can0                 # socketcan: can0; slcan: serial device or piper-sim's symlink
     bitrate: 1000000              # the Piper's CAN runs at 1 Mbit/s (socketcan: set by `ip link`)
     mode: control                 # control: executes chunks/commands; observer: listens only (teleop)
+    enable_on_start: false        # enable + arm at first feedback (simulator); robot: /piper/enable
     control_rate_hz: 25.0         # setpoint/hold tick rate; chunk points go out at their own times
     blend_steps: 0                # linear blend from the old chunk into a new one over N ticks
     stale_feedback_s: 0.05        # older joint feedback than this: hold the last measured position

@@ -7,6 +7,7 @@ tcr:
     max_image_rate: 5.0         # whiteboard frames scored per second at most
     live_period: 0.5            # s between live scores
     diagnostics_period: 1.0     # s
+    autostart_task: ""          # score this task from start-up to shutdown (unattended runs); "" = services
     # S5GO: settled grams scooped, success within target_grams +- tolerance_grams.
     target_grams: 5.0
     tolerance_grams: 1.0

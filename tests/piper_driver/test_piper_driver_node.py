@@ -242,13 +242,31 @@ def test_garbage_frames_and_bad_commands_are_counted_and_logged(piper_sim, piper
     ("speed_percent:=0", "error: node 'piper_driver': speed_percent must be in 1..100, got 0"),
     ("bitrate:=fast", "error: parameter 'bitrate' of node 'piper_driver' must be an integer"),
     ("bogus:=1", "error: node 'piper_driver' has no parameter 'bogus'"),
+    ("enable_on_start:=true -p mode:=observer",
+     "error: node 'piper_driver': enable_on_start needs mode 'control'"),
 ])
 def test_bad_parameter_is_one_line_and_exit_code_2(piper_driver, tmp_path, param,
                                                    message) -> None:
-    proc = piper_driver(tmp_path / "none", param)
+    proc = piper_driver(tmp_path / "none", *param.split(" -p "))
     assert proc.wait(20.0) == 2
     out = proc.output()
     assert message in out and "Traceback" not in out
+
+
+def test_enable_on_start_arms_the_executor_once_feedback_arrives(piper_sim, piper_driver,
+                                                                probe) -> None:
+    sim = piper_sim("--driver-info-hz", "0")
+    piper_driver(sim.path, LOAD_TOLERANT, "enable_on_start:=true")
+    states = wait_states(probe)
+    diagnostics = probe.subscribe(DiagnosticArray, "/diagnostics")
+    wait_for(lambda: (driver_diagnostics(diagnostics) or {}).get("armed") == "True", 10.0,
+             "the driver armed itself")
+    command = publisher(probe, JointState, "/piper/joint_command")
+    command.publish(JointState(name=["joint1"], position=[0.3]))  # no /piper/enable call
+    wait_for(lambda: abs(states.messages[-1].position[0] - 0.3) < 1e-4, 10.0,
+             "the arm moved to the command", on_fail=lambda: str(states.messages[-1].position))
+    sent = sim.sent()
+    assert sent[0].can_id == 0x471 and sent[0].data == bytes.fromhex("0702000000000000")
 
 
 def test_observer_mode_publishes_leader_labels_and_never_commands(piper_sim, piper_driver,

@@ -20,7 +20,7 @@ from piper_driver.protocol import (
     MotorEnable,
     MoveMode,
 )
-from piper_driver.sim.device import SimConfig, SimulatedPiper
+from piper_driver.sim.device import MAX_CATCH_UP_S, SimConfig, SimulatedPiper
 from piper_driver.sim.kinematics import end_pose
 from piper_driver.sim.leader import _AMPLITUDE, _CENTER, ScriptedLeader
 from piper_driver.sim.link import RawFrame
@@ -134,6 +134,30 @@ def test_feedback_schedule_and_pause() -> None:
     assert sum(0x261 in tick for tick in ids) == 2  # every 20th tick
     sim.paused = True
     assert sim.tick(1.0) == []
+
+
+class _Clock(ArmModel):
+    """Records each advance, to see how a stalled tick is caught up."""
+
+    def __init__(self) -> None:
+        super().__init__(ModelConfig())
+        self.steps: list[float] = []
+
+    def advance(self, dt: float) -> None:
+        self.steps.append(dt)
+
+
+def test_a_stalled_tick_is_caught_up_in_bounded_steps() -> None:
+    sim = SimulatedPiper()
+    sim.model = clock = _Clock()
+    sim.tick(10.0)
+    sim.tick(10.005)
+    sim.tick(10.355)  # the machine stalled for 350 ms
+    assert clock.steps == pytest.approx([0.005, 0.1, 0.1, 0.1, 0.05])
+    assert sim.lost_s == 0.0
+    sim.tick(10.355 + MAX_CATCH_UP_S + 0.5)  # beyond the catch-up limit: that time is lost
+    assert sum(clock.steps[5:]) == pytest.approx(MAX_CATCH_UP_S)
+    assert sim.lost_s == pytest.approx(0.5)
 
 
 def test_status_feedback_reports_motion() -> None:

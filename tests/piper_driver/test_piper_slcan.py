@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import os
 import select
+import threading
 
 import can
 import pytest
@@ -145,3 +146,55 @@ def test_refuses_to_replace_a_regular_file(tmp_path) -> None:
     path.write_text("not a device")
     with pytest.raises(FileExistsError, match="exists and is not a symlink"):
         SlcanServer(path)
+
+
+def test_frames_flow_again_after_a_client_stalls_and_the_queue_overflows(
+        server: SlcanServer) -> None:
+    client = RawClient(str(server.path))
+    try:
+        os.write(client.fd, b"O\r")
+        pump(server)
+        assert client.read() == b"\r"
+        stale = RawFrame(0x2A1, bytes(8))
+        for _ in range(20_000):  # ~460 kB while nobody reads: the pty and the queue fill up
+            server.send(stale)
+        dropped = server.counters["tx_dropped"]
+        assert dropped > 0
+        received = b""
+        for n in range(2_000):  # the client reads again while the arm keeps reporting
+            server.send(RawFrame(0x2A2, n.to_bytes(8, "big")))
+            while select.select([client.fd], [], [], 0)[0]:
+                received += os.read(client.fd, 65536)
+        lines = received.split(b"\r")[:-1]
+        fresh = [line for line in lines if line.startswith(b"t2A2")]
+        assert fresh[-1] == encode_frame(RawFrame(0x2A2, (1999).to_bytes(8, "big")))[:-1]
+        assert server.counters["tx_dropped"] - dropped < 2_000  # most new frames got through
+    finally:
+        client.close()
+
+
+def test_reopening_the_channel_while_feedback_is_written_is_safe(server: SlcanServer) -> None:
+    client = RawClient(str(server.path))
+    stop = threading.Event()
+    errors: list[BaseException] = []
+
+    def feedback() -> None:
+        try:
+            while not stop.is_set():
+                server.send(RawFrame(0x2A5, bytes(8)))
+        except BaseException as e:  # noqa: BLE001 - the test reports whatever the thread hit
+            errors.append(e)
+
+    thread = threading.Thread(target=feedback)
+    thread.start()
+    try:
+        for _ in range(300):  # a client re-opening the channel, as python-can does on connect
+            os.write(client.fd, b"O\r")
+            pump(server)
+            while select.select([client.fd], [], [], 0)[0]:
+                os.read(client.fd, 65536)
+    finally:
+        stop.set()
+        thread.join()
+        client.close()
+    assert not errors

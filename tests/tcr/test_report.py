@@ -8,7 +8,9 @@ from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 from tcr_bags import START_S, episode_bag, score, write_bag
 
-from audio_vla_core.tcr.bags import BagError, find_bags, read_episode, read_episodes, typestore
+from audio_vla_core.data.discovery import find_bags
+from audio_vla_core.errors import ConfigError
+from audio_vla_core.tcr.bags import BagError, read_episode, read_episodes, typestore
 from audio_vla_core.tcr.report import aggregate, bar_chart, csv_text, markdown
 
 # (method, condition, task, tcr, success) of each episode
@@ -130,9 +132,9 @@ def test_unscorable_bags_are_skipped_with_the_reason(tmp_path) -> None:
 def test_folders_are_searched_for_bags(tmp_path, bags) -> None:
     assert [b.name for b in find_bags([bags])] == [f"{i:02d}" for i in range(len(EPISODES))]
     (tmp_path / "empty").mkdir()
-    with pytest.raises(BagError, match="empty: no rosbag2 bag .* in or below it"):
+    with pytest.raises(ConfigError, match="empty: no rosbag2 bag .* in or below it"):
         find_bags([tmp_path / "empty"])
-    with pytest.raises(BagError, match="not a rosbag2 bag folder"):
+    with pytest.raises(ConfigError, match="missing: no such bag folder"):
         find_bags([tmp_path / "missing"])
 
 

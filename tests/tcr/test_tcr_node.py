@@ -4,6 +4,7 @@ a pty scale, episode services, live scores and the final score kept for late sub
 from __future__ import annotations
 
 import re
+import signal
 import threading
 from collections.abc import Iterator
 
@@ -14,9 +15,9 @@ from sensor_msgs.msg import Image
 from tcr_boards import Arm, Scene, draw_marks, eraser_over_ink, render_board, to_camera, wipe_left
 from tcr_support import diagnostics_of, node_cmd
 
-from audio_vla_core.nodes.tcr import FINAL_SCORES, LIVE_SCORES
 from audio_vla_core.ros import qos
 from audio_vla_core.ros.conversions import image_to_msg
+from audio_vla_core.ros.qos import TCR_FINAL, TCR_LIVE
 from audio_vla_msgs.msg import TcrScore
 from audio_vla_msgs.srv import StartEpisode, StopEpisode
 from support.processes import wait_for
@@ -84,7 +85,7 @@ def test_eawm_episode_from_camera_frames(spawn, probe, camera) -> None:
     erased30, truth30 = wipe_left(labels, 0.3)
     erased60, truth60 = wipe_left(labels, 0.6)
     before = to_camera(render_board(labels), Scene(seed=1))
-    live = probe.subscribe(TcrScore, "/tcr/score/live", LIVE_SCORES)
+    live = probe.subscribe(TcrScore, "/tcr/score/live", TCR_LIVE)
     node = spawn(node_cmd("tcr", "baseline_frames:=3", "max_image_rate:=10.0",
                           "live_period:=0.2"), name="tcr_node")
     cam = camera(before)
@@ -111,7 +112,7 @@ def test_eawm_episode_from_camera_frames(spawn, probe, camera) -> None:
     assert done.accepted and done.episode_id == reply.episode_id
     assert done.message.startswith("EAWM: progress ") and "operator says success" in done.message
     # A subscriber that joins after the episode still gets its final score (transient local).
-    final = probe.subscribe(TcrScore, "/tcr/score", FINAL_SCORES)
+    final = probe.subscribe(TcrScore, "/tcr/score", TCR_FINAL)
     msg = wait_for(lambda: final.messages and final.messages[-1], 5, "the final score")
     assert (msg.task, msg.episode_id) == ("EAWM", reply.episode_id)
     assert msg.tcr == pytest.approx(truth60, abs=0.03) and not msg.success
@@ -122,16 +123,23 @@ def test_eawm_episode_from_camera_frames(spawn, probe, camera) -> None:
 def test_s5go_episode_from_a_scale_node(spawn, probe, pty_scale) -> None:
     weight = {"line": "ST,GS,+ 101.20 g"}
     scale = pty_scale(lambda n: weight["line"], rate_hz=25)
-    final = probe.subscribe(TcrScore, "/tcr/score", FINAL_SCORES)
-    live = probe.subscribe(TcrScore, "/tcr/score/live", LIVE_SCORES)
+    final = probe.subscribe(TcrScore, "/tcr/score", TCR_FINAL)
+    live = probe.subscribe(TcrScore, "/tcr/score/live", TCR_LIVE)
+    diagnostics = diagnostics_of(probe, "/tcr")
     spawn(node_cmd("scale", f"port:={scale.path}"), name="scale_node")
-    node = spawn(node_cmd("tcr", "live_period:=0.2", "tolerance_grams:=0.5"), name="tcr_node")
+    node = spawn(node_cmd("tcr", "live_period:=0.2", "tolerance_grams:=0.5",
+                          "diagnostics_period:=0.2"), name="tcr_node")
     reply = start(probe, "s5go")
     assert reply.accepted, reply.message
     assert reply.message.endswith("from /scale/reading")
-    wait_for(lambda: any(m.target == 5.0 and m.progress == 0 and m.episode_id ==
-                         reply.episode_id for m in list(live.messages)), 10,
-             "a live score on the settled start weight", on_fail=node.output)
+    # Scores come before the first reading does ("no settled scale reading", progress 0): the
+    # start weight is taken once tcr_node has heard the scale.
+    wait_for(lambda: (d := diagnostics()) and d.get("episode_id") == reply.episode_id
+             and int(d["scale_readings"]) > 0 and d.get("note") == "", 10,
+             "tcr_node scoring from the settled start weight",
+             on_fail=lambda: f"{diagnostics()}\n{node.output()}")
+    assert any(m.target == 5.0 and m.progress == 0 and m.episode_id == reply.episode_id
+               for m in list(live.messages))
     weight["line"] = "US,GS,+  60.00 g"  # the spoon presses on the bowl: ignored
     wait_for(lambda: len(live) > 8, 5, "live scores while unsettled")
     assert all(m.progress == 0 for m in live.messages)
@@ -163,3 +171,23 @@ def test_episode_services_refuse_what_cannot_be_done(spawn, probe, camera) -> No
     done = stop(probe)
     assert done.accepted and done.episode_id == first.episode_id
     assert done.message.startswith("EAWM: progress 0.00 / 0.00 cm^2, TCR 0.000, no success")
+
+
+def test_autostart_scores_without_services_and_reports_the_final_score_at_shutdown(
+        spawn, probe) -> None:
+    live = probe.subscribe(TcrScore, "/tcr/score/live", TCR_LIVE)
+    node = spawn(node_cmd("tcr", "autostart_task:=S5GO", "live_period:=0.2"), name="tcr_node")
+    wait_for(lambda: len(live) >= 2, 15, "live scores with no service call",
+             on_fail=node.output)
+    assert live.messages[-1].task == "S5GO" and live.messages[-1].target == 5.0
+    node.send_signal(signal.SIGINT)
+    assert node.wait(10) == 0
+    assert "final: S5GO" in node.output()
+
+
+def test_an_unknown_autostart_task_is_one_line(spawn) -> None:
+    node = spawn(node_cmd("tcr", "autostart_task:=pour"), name="tcr_node")
+    assert node.wait(20) == 2
+    out = node.output()
+    assert "error: autostart_task: unknown task 'pour'; known: EAWM, S5GO" in out
+    assert "Traceback" not in out

@@ -24,6 +24,9 @@ class DriverConfig:
     channel: str = "can0"
     bitrate: int = 1_000_000
     mode: str = "control"
+    # Enable the motors and arm the executor once feedback arrives, as the /piper/enable service
+    # would. For the simulator; on the real arm an operator enables it deliberately.
+    enable_on_start: bool = False
     control_rate_hz: float = 25.0
     blend_steps: int = 0
     stale_feedback_s: float = 0.05
@@ -42,6 +45,8 @@ class DriverConfig:
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
+        if self.enable_on_start and self.mode == "observer":
+            raise ValueError("enable_on_start needs mode 'control': an observer never commands")
         if not 1 <= self.speed_percent <= 100:
             raise ValueError(f"speed_percent must be in 1..100, got {self.speed_percent}")
         if not 0.0 <= self.gripper_effort_nm <= GRIPPER_MAX_EFFORT_NM:

@@ -32,8 +32,9 @@ def add_parser(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from audio_vla_core.data.discovery import find_bags
     from audio_vla_core.errors import AudioVlaError
-    from audio_vla_core.tcr.bags import CONDITION_KEY, METHOD_KEY, find_bags, read_episodes
+    from audio_vla_core.tcr.bags import CONDITION_KEY, METHOD_KEY, read_episodes
     from audio_vla_core.tcr.report import aggregate, bar_chart, csv_text, markdown
 
     bags = find_bags(args.bags)

@@ -20,7 +20,6 @@ import cv2
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Image
 
@@ -33,14 +32,6 @@ from audio_vla_core.ros.runtime import node_main
 from audio_vla_core.tcr.scoring import EpisodeScorer, Score, TaskConfig, get_task
 from audio_vla_msgs.msg import ScaleReading, TcrScore
 from audio_vla_msgs.srv import StartEpisode, StopEpisode
-
-# Final scores: reliable, and kept for late subscribers (the last 10 episodes).
-FINAL_SCORES = QoSProfile(
-    depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
-LIVE_SCORES = QoSProfile(
-    depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE
-)
 
 # Image encodings the whiteboard scorer accepts, as conversions to RGB.
 TO_RGB: dict[str, Callable[[np.ndarray], np.ndarray]] = {
@@ -59,6 +50,9 @@ class TcrConfig(TaskConfig):
     max_image_rate: float = 5.0
     live_period: float = 0.5
     diagnostics_period: float = 1.0
+    # Start scoring this task at once and stop when the node stops, for unattended runs with no
+    # recorder to call the services (the workcell demo); "" = wait for ~/start_episode.
+    autostart_task: str = ""
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -87,8 +81,8 @@ class TcrNode(Node):
     def __init__(self) -> None:
         super().__init__("tcr")
         self.config = c = declare_config(self, TcrConfig)
-        self._final = self.create_publisher(TcrScore, "~/score", FINAL_SCORES)
-        self._live = self.create_publisher(TcrScore, "~/score/live", LIVE_SCORES)
+        self._final = self.create_publisher(TcrScore, "~/score", qos.TCR_FINAL)
+        self._live = self.create_publisher(TcrScore, "~/score/live", qos.TCR_LIVE)
         self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
         # Serialized: a skipped frame costs no conversion to a Python message.
         self.create_subscription(Image, c.image_topic, self._on_image, qos.IMAGE, raw=True)
@@ -105,6 +99,11 @@ class TcrNode(Node):
             f"ready: EAWM from '{c.image_topic}', S5GO from '{c.scale_topic}'; final scores on "
             f"'{self._final.topic_name}'"
         )
+        if c.autostart_task:
+            started = self._start(StartEpisode.Request(task=c.autostart_task),
+                                  StartEpisode.Response())
+            if not started.accepted:
+                raise AudioVlaError(f"autostart_task: {started.message}")
 
     def _start(
         self, request: StartEpisode.Request, response: StartEpisode.Response
@@ -138,10 +137,7 @@ class TcrNode(Node):
         if episode is None:
             response.accepted, response.message = False, "no episode is running"
             return response
-        self._episode = None
-        score = episode.scorer.score()
-        self._final.publish(self._to_msg(score, episode.episode_id))
-        self._last_score = score
+        score = self._finish(episode)
         response.accepted, response.episode_id = True, episode.episode_id
         response.message = (
             f"{score.summary()}; operator says {'success' if request.success else 'no success'}"
@@ -151,6 +147,21 @@ class TcrNode(Node):
             + (f"; notes: {request.notes}" if request.notes else "")
         )
         return response
+
+    def _finish(self, episode: Episode) -> Score:
+        """End ``episode`` and publish its final score."""
+        self._episode = None
+        score = episode.scorer.score()
+        self._final.publish(self._to_msg(score, episode.episode_id))
+        self._last_score = score
+        return score
+
+    def destroy_node(self) -> None:
+        if self._episode is not None and self.config.autostart_task:
+            episode = self._episode
+            self.get_logger().info(f"episode {episode.episode_id} final: "
+                                   f"{self._finish(episode).summary()}")
+        super().destroy_node()
 
     def _on_image(self, data: bytes) -> None:
         episode = self._episode

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -57,22 +57,6 @@ class EpisodeResult:
     tcr: float
     success: bool
     operator_success: bool | None
-
-
-def find_bags(paths: Iterable[Path]) -> list[Path]:
-    """Bag folders among ``paths``: each is a bag, or a folder searched for bags below it."""
-    bags: list[Path] = []
-    for path in paths:
-        if (path / "metadata.yaml").is_file():
-            bags.append(path)
-        elif path.is_dir():
-            found = sorted(p.parent for p in path.rglob("metadata.yaml"))
-            if not found:
-                raise BagError(f"{path}: no rosbag2 bag (metadata.yaml) in or below it")
-            bags.extend(found)
-        else:
-            raise BagError(f"{path}: not a rosbag2 bag folder")
-    return bags
 
 
 def _interface_file(package: str, relative: str) -> Path:

@@ -72,7 +72,16 @@ class PiperDriverNode(Node):
         self.arm.start()
         if not self._observer:
             self.loop.start()
+        if c.enable_on_start:  # the config allows it in control mode only
+            self._enable_timer = self.create_timer(0.1, self._enable_when_connected)
         self.get_logger().info(f"{c.mode} mode on {c.interface} {c.channel}")
+
+    def _enable_when_connected(self) -> None:
+        if self.arm.latest is None:
+            return
+        self._enable_timer.cancel()
+        ok, message = self.loop.enable()
+        (self.get_logger().info if ok else self.get_logger().error)(f"enable on start: {message}")
 
     def _publish_state(self, sample: JointSample) -> None:  # receive thread
         self._state_pub.publish(joint_state(sample))

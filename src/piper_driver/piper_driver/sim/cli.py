@@ -90,16 +90,17 @@ def main(argv: Sequence[str] | None = None) -> None:
                            ModelConfig(initial=args.initial, enabled=args.enabled or args.leader,
                                        follower=args.leader))
         leader = ScriptedLeader(LeaderConfig(args.leader_period)) if args.leader else None
+        device = SimulatedPiper(config)
+        # Handlers before the device appears: whoever sees it appear may signal at once.
+        stop = threading.Event()
+        signal.signal(signal.SIGINT, lambda *_: stop.set())
+        signal.signal(signal.SIGTERM, lambda *_: stop.set())
+        signal.signal(signal.SIGUSR1, lambda *_: setattr(device, "paused", True))
+        signal.signal(signal.SIGUSR2, lambda *_: setattr(device, "paused", False))
         link, where = _open_link(args)
     except (ValueError, OSError, can.CanError) as e:
         print(f"error: {e}", file=sys.stderr, flush=True)
         sys.exit(2)
-    device = SimulatedPiper(config)
-    stop = threading.Event()
-    signal.signal(signal.SIGINT, lambda *_: stop.set())
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    signal.signal(signal.SIGUSR1, lambda *_: setattr(device, "paused", True))
-    signal.signal(signal.SIGUSR2, lambda *_: setattr(device, "paused", False))
     trace = _trace_sink(args.trace) if args.trace else None
     with SimRunner(device, link, leader=leader, trace=trace, garbage_hz=args.garbage_hz,
                    realtime_priority=args.realtime_priority) as runner:

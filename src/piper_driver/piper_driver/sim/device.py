@@ -28,7 +28,11 @@ from piper_driver.stats import FrameCounters, ThrottledLog
 log = logging.getLogger(__name__)
 
 _GRIPPER_ZEROED = 0x80
-_MAX_DT = 0.1  # a tick stalled longer than this must not teleport the arm
+_MAX_DT = 0.1  # the longest single advance: a longer stall is caught up in several
+# A stall (the machine busy, a GC pause) is caught up, so simulated time and its stamps stay
+# with the wall clock and the nodes downstream never see stale inputs for good; beyond this
+# much the time is lost (``lost_s``): the simulation then lags, as a slow one does.
+MAX_CATCH_UP_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -61,6 +65,7 @@ class SimulatedPiper:
         self.paused = False  # feedback withheld: what the driver sees when the arm goes quiet
         self._ticks = 0
         self._last: float | None = None
+        self.lost_s = 0.0
         self._throttle = ThrottledLog(log)
 
     def receive(self, raw: RawFrame) -> None:
@@ -87,7 +92,14 @@ class SimulatedPiper:
     def tick(self, now: float) -> list[Frame]:
         """Advance the physics to ``now`` (monotonic s) and return the feedback frames due."""
         if self._last is not None:
-            self.model.advance(min(now - self._last, _MAX_DT))
+            behind = now - self._last
+            if behind > MAX_CATCH_UP_S:
+                self.lost_s += behind - MAX_CATCH_UP_S
+                behind = MAX_CATCH_UP_S
+            while behind > 1e-9:
+                dt = min(behind, _MAX_DT)
+                self.model.advance(dt)
+                behind -= dt
         self._last = now
         self._ticks += 1
         if self.paused:

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -11,6 +12,21 @@ _A = (0.0, 0.0, 0.28503, -0.02198, 0.0, 0.0)
 _ALPHA = (0.0, -math.pi / 2, 0.0, math.pi / 2, -math.pi / 2, math.pi / 2)
 _OFFSET = (0.0, math.radians(-172.22), math.radians(-102.78), 0.0, 0.0, 0.0)
 _D = (0.123, 0.0, 0.0, 0.25075, 0.0, 0.091)
+
+
+class MdhLink(NamedTuple):
+    """One row of the modified-DH table: frame i from frame i-1 is
+    RotX(alpha) * TransX(a) * RotZ(offset + q) * TransZ(d)."""
+
+    alpha: float
+    a: float
+    offset: float
+    d: float
+
+
+# The table as rows, for consumers that build a model of the arm (the MuJoCo workcell).
+MDH_TABLE: tuple[MdhLink, ...] = tuple(
+    MdhLink(*row) for row in zip(_ALPHA, _A, _OFFSET, _D, strict=True))
 
 
 def _link(alpha: float, a: float, theta: float, d: float) -> np.ndarray:

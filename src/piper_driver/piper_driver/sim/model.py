@@ -177,13 +177,14 @@ class ArmModel:
             if not self.enabled[j]:
                 self.velocities[j] = 0.0
                 continue
-            self.positions[j], self.velocities[j] = _track(
+            self.positions[j], self.velocities[j] = track_target(
                 self.positions[j], self.velocities[j], self.targets[j],
                 c.max_velocity[j] * scale, c.max_acceleration[j], dt)
 
 
-def _track(q: float, v: float, target: float, vmax: float, amax: float,
-           dt: float) -> tuple[float, float]:
+def track_target(q: float, v: float, target: float, vmax: float, amax: float,
+                 dt: float) -> tuple[float, float]:
+    """One ``dt`` step of the trapezoidal profile from (q, v) toward ``target``."""
     error = target - q
     if abs(error) < _AT_TARGET and abs(v) < amax * dt:
         return target, 0.0

@@ -143,20 +143,29 @@ class SlcanServer:
     # --- bytes -----------------------------------------------------------------------------------
 
     def _write(self, data: bytes, droppable: bool = False) -> None:
+        """Queue ``data`` and write what the pty takes. The queue is flushed before a droppable
+        frame is judged, so a client that stalled and reads again gets frames again."""
         with self._write_lock:
+            self._flush()
             if droppable and len(self._out) > _MAX_PENDING:
                 self.counters["tx_dropped"] += 1
                 return
             self._out += data
-            try:
-                written = os.write(self._master, self._out)
-            except BlockingIOError:
-                written = 0
-            except OSError as e:  # EIO: no client has the port open any more
-                self.counters["tx_errors"] += 1
-                log.debug("pty write: %s", e)
-                written = len(self._out)
-            del self._out[:written]
+            self._flush()
+
+    def _flush(self) -> None:
+        """Write what the pty takes; the caller holds ``_write_lock``."""
+        if not self._out:
+            return
+        try:
+            written = os.write(self._master, self._out)
+        except BlockingIOError:
+            written = 0
+        except OSError as e:  # EIO: no client has the port open any more
+            self.counters["tx_errors"] += 1
+            log.debug("pty write: %s", e)
+            written = len(self._out)
+        del self._out[:written]
 
     def _read(self, timeout: float) -> None:
         ready, _, _ = select.select([self._master], [], [], timeout)
@@ -200,7 +209,8 @@ class SlcanServer:
             return b""  # an empty command: python-can sends one when no data bitrate is set
         if line in (b"O", b"L"):
             self.channel_open = True
-            self._out.clear()  # nothing queued for a previous client leaks to this one
+            with self._write_lock:  # the feedback thread may be writing the queue right now
+                self._out.clear()  # nothing queued for a previous client leaks to this one
             return CR
         if line == b"C":
             self.channel_open = False

@@ -1,0 +1,6 @@
+"""`ros2 launch` entry for the workcell profile (full ROS 2 installs only; reads workcell.yaml)."""
+from audio_vla_core.launch.ros_launch import generate_profile_launch
+
+
+def generate_launch_description():
+    return generate_profile_launch(__file__)
