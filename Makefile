@@ -9,10 +9,11 @@ setup:
 	@bash tools/setup.sh
 
 demo: setup
-	@echo "make demo: runs the 'smoke' profile for 10 s: a synthetic 640x480 camera and 2-channel"
-	@echo "contact audio cross process boundaries through the launcher and a topic monitor reports"
-	@echo "their rates. The simulated robot and policy are not part of this demo yet."
-	@$(VENV)/bin/audio-vla up smoke --duration 10
+	@echo "make demo: 45 s of the 'workcell-policy' profile: the MuJoCo workcell (the Piper behind"
+	@echo "piper-sim's CAN emulation on an SLCAN pty, rendered cameras, contact audio), the real"
+	@echo "driver executing action chunks, the policy on the shipped checkpoints/workcell-eawm-tiny"
+	@echo "erasing the whiteboard, and tcr_node scoring it; the run ends with its summary."
+	@$(VENV)/bin/audio-vla up workcell-policy --duration 45
 
 lint: setup
 	@$(VENV)/bin/ruff check src tests tools $(wildcard bench)

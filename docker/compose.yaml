@@ -97,6 +97,11 @@ services:
       - -p
       - "device:='${CONTACT_MIC_DEVICE:-}'"
     restart: unless-stopped
+    # For the node's realtime_priority parameter (SCHED_FIFO capture thread, above the driver).
+    cap_add: [SYS_NICE]
+    ulimits:
+      rtprio: 99
+      memlock: -1
 
   # The two cameras, by device path: prefer the stable /dev/v4l/by-id/... names. (A params
   # file keyed by node name would not reach a namespaced node run directly, hence `-p`.)

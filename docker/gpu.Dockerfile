@@ -64,7 +64,8 @@ RUN --mount=type=cache,target=/root/.cache/pip \
         -r requirements/runtime.txt \
         -r requirements/build.txt \
         -r requirements/test.txt \
-        -r requirements/ml.txt
+        -r requirements/ml.txt \
+        -r requirements/sim.txt
 
 # The project itself: `make setup` (include-path fix, audio_vla_msgs build, editable installs,
 # executables linked into .venv/bin). A CPU torch here would make the policy silently slow, so

@@ -13,7 +13,7 @@ PIP=("$VENV/bin/python" -m pip --disable-pip-version-check -q)
 # Some machines configure pip with local index folders that may not exist; pip warns once per
 # package about each. Keep the rest of its output.
 pip_quiet() { "${PIP[@]}" "$@" 2> >(grep -v 'is ignored: it is neither a file nor a directory' >&2); }
-PY_PACKAGES=(src/audio_vla_core src/piper_driver src/contact_mic)
+PY_PACKAGES=(src/audio_vla_core src/piper_driver src/contact_mic src/audio_vla_sim)
 
 say() { printf '[setup] %s\n' "$*"; }
 digest() { cat "$@" | sha256sum | cut -c1-16; }

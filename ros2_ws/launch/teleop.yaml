@@ -37,3 +37,7 @@ nodes:
     package: audio_vla_core
     executable: recorder_node
     params: recorder.yaml
+    parameters:
+      # Real camera frames hardly compress (1.0-1.2x): zstd would spend 16-22 % of a core on
+      # them at 56 MB/s, lz4 2-3 % (bench/recording numbers in docs/ARCHITECTURE.md).
+      compression: lz4

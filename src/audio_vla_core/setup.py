@@ -33,6 +33,7 @@ setup(
             "tcr_node = audio_vla_core.nodes.tcr:main",
             "signal_generator_node = audio_vla_core.nodes.signal_generator:main",
             "topic_monitor_node = audio_vla_core.nodes.topic_monitor:main",
+            "run_summary_node = audio_vla_core.nodes.run_summary:main",
         ],
     },
 )

@@ -266,6 +266,39 @@ def test_shutdown_escalates_to_sigkill_within_5_s(spawn, tmp_path):
     )
 
 
+def test_plain_programs_are_stopped_after_the_nodes(spawn, tmp_path):
+    events = tmp_path / "events"
+    body = f"""\
+        import signal, sys, time
+        name = sys.argv[1]
+        def stop(*_):
+            if name == "node":
+                time.sleep(0.5)  # a node that takes a while to close its device
+            open({str(events)!r}, "a").write(f"{{name}} {{time.monotonic()}}\\n")
+            sys.exit(0)
+        signal.signal(signal.SIGINT, stop)
+        print(name, "up", flush=True)
+        while True:
+            time.sleep(0.05)
+        """
+    program = script(tmp_path, "program", body)
+    profile = unique_profile(
+        tmp_path,
+        text=f"""\
+        nodes:
+          - {{name: device, package: tests, executable: {program}, args: [device], ros: false}}
+          - {{name: node, package: tests, executable: {program}, args: [node]}}
+        """,
+    )
+    launcher = up(spawn, profile)
+    wait_for(lambda: "node up" in launcher.output() and "device up" in launcher.output(), 10,
+             "both programs up")
+    launcher.send_signal(signal.SIGINT)
+    assert launcher.wait(timeout=10) == 0
+    order = [line.split()[0] for line in events.read_text().splitlines()]
+    assert order == ["node", "device"]
+
+
 def test_node_config_error_is_one_line(spawn, tmp_path):
     profile = unique_profile(tmp_path, "smoke")
     launcher = up(spawn, profile, "--set", "third_person_camera.fps=-3")

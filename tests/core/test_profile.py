@@ -10,7 +10,11 @@ import pytest
 from audio_vla_core.errors import ConfigError
 from audio_vla_core.launch.executables import resolve_executable
 from audio_vla_core.launch.profile import NodeSpec, find_workspace, load_profile
-from audio_vla_core.launch.ros_launch import node_action_arguments, profile_defaults
+from audio_vla_core.launch.ros_launch import (
+    node_action_arguments,
+    process_action_arguments,
+    profile_defaults,
+)
 from audio_vla_core.launch.supervisor import node_environment
 
 REPO = Path(__file__).resolve().parents[2]
@@ -206,6 +210,14 @@ def test_launch_py_arguments_match_the_profile():
     assert profile_defaults(profile)["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
 
 
+def test_launch_py_runs_a_plain_program_as_a_process_in_its_run_dir(tmp_path: Path):
+    spec = load_profile("sim", WORKSPACE).node("piper_sim").with_run_dir(tmp_path)
+    kwargs = process_action_arguments(spec)
+    assert kwargs["cmd"][0].endswith("piper-sim")
+    assert kwargs["cmd"][1:] == ["--slcan", f"{tmp_path}/piper", "--enabled"]
+    assert "--ros-args" not in kwargs["cmd"]
+
+
 def test_workspace_found_from_a_subfolder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
     monkeypatch.delenv("AUDIO_VLA_WORKSPACE", raising=False)
     assert find_workspace(REPO / "src" / "audio_vla_core") == WORKSPACE
@@ -228,3 +240,41 @@ def test_run_dir_placeholder(workspace: Path, tmp_path: Path):
     spec = load_profile(name, workspace).nodes[0].with_run_dir(tmp_path)
     assert spec.args == ("--slcan", f"{tmp_path}/piper")
     assert spec.parameters["topic"] == f"{tmp_path}/x"
+
+
+def test_project_placeholder_is_the_folder_holding_the_workspace(workspace: Path):
+    name = write(
+        workspace,
+        "ship",
+        """\
+        nodes:
+          - name: gen
+            package: audio_vla_core
+            executable: signal_generator_node
+            args: ["{project}/checkpoints"]
+            params: gen.yaml
+            parameters: {topic: "{project}/x", frame_id: "{run_dir}"}
+        """,
+    )
+    spec = load_profile(name, workspace).nodes[0]
+    assert spec.args == (f"{workspace.resolve().parent}/checkpoints",)
+    assert spec.parameters["topic"] == f"{workspace.resolve().parent}/x"
+    assert spec.parameters["frame_id"] == "{run_dir}"  # filled in at start, per run
+
+
+def test_stop_last_defaults_to_plain_programs_and_must_be_a_bool(workspace: Path):
+    name = write(
+        workspace,
+        "order",
+        """\
+        nodes:
+          - {name: device, package: p, executable: e, ros: false}
+          - {name: node, package: p, executable: e}
+          - {name: simulator, package: p, executable: e, stop_last: true}
+        """,
+    )
+    assert [n.stop_last for n in load_profile(name, workspace).nodes] == [True, False, True]
+    bad = write(workspace, "bad",
+                "nodes:\n  - {name: n, package: p, executable: e, stop_last: 1}\n")
+    with pytest.raises(ConfigError, match="'stop_last' must be true or false"):
+        load_profile(bad, workspace)

@@ -19,6 +19,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("profile", help="profile name (ros2_ws/launch/NAME.yaml) or path to a YAML file")
     p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
+    add_overrides(p)
+    p.add_argument("--workspace", type=Path, help="the ros2_ws folder (default: found from here)")
+    p.add_argument("--list", action="store_true", help="print the profile's nodes and exit")
+    p.set_defaults(func=run)
+
+
+def add_overrides(p: argparse.ArgumentParser) -> None:
+    """``--set NODE.PARAM=VALUE``, for every command that starts a profile."""
     p.add_argument(
         "--set",
         action="append",
@@ -26,9 +34,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="NODE.PARAM=VALUE",
         help="override a node parameter (VALUE in YAML syntax); repeatable",
     )
-    p.add_argument("--workspace", type=Path, help="the ros2_ws folder (default: found from here)")
-    p.add_argument("--list", action="store_true", help="print the profile's nodes and exit")
-    p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -39,10 +39,12 @@ _NODE_KEYS = {
     "environment",
     "log_level",
     "ros",
+    "stop_last",
 }
 _LOG_LEVELS = ("debug", "info", "warn", "error", "fatal")
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 RUN_DIR = "{run_dir}"
+PROJECT = "{project}"  # the folder holding ros2_ws/ (shipped checkpoints, sample bags)
 
 
 @dataclass(frozen=True)
@@ -62,6 +64,9 @@ class NodeSpec:
     log_level: str = "info"
     # False for a plain program (a simulator on a pty): it gets no --ros-args.
     ros: bool = True
+    # Stopped after the other nodes, as a device must outlive its driver (default: plain
+    # programs); a simulator that is also a ROS node sets it.
+    stop_last: bool = False
 
     def command_args(self, params_file: Path) -> list[str]:
         """Everything after the executable."""
@@ -89,16 +94,19 @@ class NodeSpec:
         return {"/**": {"ros__parameters": dict(self.parameters)}}
 
     def with_run_dir(self, run_dir: Path) -> NodeSpec:
-        """``{run_dir}`` in arguments and string parameters -> this run's private folder, so
-        nodes of one run can share files (a simulator's device link) without meeting another
-        run's."""
+        """``{run_dir}`` -> this run's private folder, so nodes of one run can share files (a
+        simulator's device link) without meeting another run's."""
+        return self.substituted(RUN_DIR, str(run_dir))
 
-        def sub(value: Any) -> Any:
-            if isinstance(value, str):
-                return value.replace(RUN_DIR, str(run_dir))
-            if isinstance(value, list):
-                return [sub(v) for v in value]
-            return value
+    def substituted(self, placeholder: str, value: str) -> NodeSpec:
+        """``placeholder`` replaced by ``value`` in arguments and string parameters."""
+
+        def sub(item: Any) -> Any:
+            if isinstance(item, str):
+                return item.replace(placeholder, value)
+            if isinstance(item, list):
+                return [sub(v) for v in item]
+            return item
 
         return replace(
             self,
@@ -188,7 +196,8 @@ def load_profile(
                 f"{path}:{doc.line_of('requires')}: unknown requirement '{req}'; "
                 f"known: {', '.join(REQUIREMENTS)}"
             )
-    nodes = [_node(n, path, workspace) for n in nodes_doc]
+    project = str(workspace.resolve().parent)
+    nodes = [_node(n, path, workspace).substituted(PROJECT, project) for n in nodes_doc]
     names = [n.name for n in nodes]
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
@@ -274,8 +283,10 @@ def _node(doc: Any, path: Path, workspace: Path) -> NodeSpec:
     except (TypeError, ValueError) as e:
         raise ConfigError(f"{where}: respawn_delay / max_respawns must be numbers") from e
     ros = doc.get("ros", True)
-    if not isinstance(ros, bool):
-        raise ConfigError(f"{path}:{doc.line_of('ros')}: 'ros' must be true or false")
+    stop_last = doc.get("stop_last", not ros)
+    for key, value in (("ros", ros), ("stop_last", stop_last)):
+        if not isinstance(value, bool):
+            raise ConfigError(f"{path}:{doc.line_of(key)}: '{key}' must be true or false")
     if not ros and ({"params", "parameters", "remappings"} & set(doc)):
         raise ConfigError(
             f"{where}: a node with 'ros: false' takes no params, parameters or remappings"
@@ -300,6 +311,7 @@ def _node(doc: Any, path: Path, workspace: Path) -> NodeSpec:
         ),
         log_level=log_level,
         ros=ros,
+        stop_last=stop_last,
     )
 
 

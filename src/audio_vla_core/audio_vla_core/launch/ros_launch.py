@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from audio_vla_core.dds import DEFAULT_PROFILE, PROFILE_ENV
+from audio_vla_core.launch.executables import resolve_executable
 from audio_vla_core.launch.profile import NodeSpec, Profile, load_profile
 
 
@@ -33,6 +34,17 @@ def node_action_arguments(spec: NodeSpec) -> dict[str, Any]:
     }
 
 
+def process_action_arguments(spec: NodeSpec) -> dict[str, Any]:
+    """Keyword arguments of ``launch.actions.ExecuteProcess`` for a plain program
+    (``ros: false``), which takes no ``--ros-args``."""
+    return {
+        "cmd": [resolve_executable(spec), *spec.args],
+        "name": spec.name,
+        "additional_env": dict(spec.environment),
+        "output": "screen",
+    }
+
+
 def profile_defaults(profile: Profile) -> dict[str, str]:
     """Environment defaults the launch file sets when the caller has not: the profile's own
     entries and the packaged DDS profile."""
@@ -42,9 +54,10 @@ def profile_defaults(profile: Profile) -> dict[str, str]:
 def generate_profile_launch(launch_file: str) -> Any:
     """The LaunchDescription for the profile YAML beside ``launch_file``."""
     import os
+    import tempfile
 
     from launch import LaunchDescription
-    from launch.actions import SetEnvironmentVariable
+    from launch.actions import ExecuteProcess, SetEnvironmentVariable
     from launch_ros.actions import Node
 
     path = Path(launch_file)
@@ -57,5 +70,8 @@ def generate_profile_launch(launch_file: str) -> Any:
         for key, value in profile_defaults(profile).items()
         if key not in os.environ
     ]
-    actions += [Node(**node_action_arguments(spec)) for spec in profile.nodes]
+    run_dir = Path(tempfile.mkdtemp(prefix=f"audio-vla-{profile.name}-"))  # {run_dir}
+    for spec in (s.with_run_dir(run_dir) for s in profile.nodes):
+        actions.append(Node(**node_action_arguments(spec)) if spec.ros
+                       else ExecuteProcess(**process_action_arguments(spec)))
     return LaunchDescription(actions)

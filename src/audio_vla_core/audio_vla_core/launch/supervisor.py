@@ -196,11 +196,8 @@ class Supervisor:
             return True
         return False
 
-    def _shutdown(self) -> None:
-        running = [c for c in self._children if c.popen is not None and c.popen.poll() is None]
-        if self._stop_reason:
-            self.say(f"{self._stop_reason}; stopping {_count(len(running), 'node')}")
-        t0 = time.monotonic()
+    def _stop_children(self, running: list[_Child]) -> None:
+        """SIGINT, then SIGTERM, then SIGKILL, each after the previous one's grace period."""
         for sig, grace in (
             (signal.SIGINT, SIGINT_GRACE_S),
             (signal.SIGTERM, SIGTERM_GRACE_S),
@@ -217,9 +214,20 @@ class Supervisor:
                 time.sleep(POLL_S)
             running = [c for c in running if c.popen.poll() is None]
             if not running:
-                break
+                return
             if sig != signal.SIGKILL:
                 self.say(f"{', '.join(c.spec.name for c in running)} ignored {sig.name}")
+
+    def _shutdown(self) -> None:
+        running = [c for c in self._children if c.popen is not None and c.popen.poll() is None]
+        if self._stop_reason:
+            self.say(f"{self._stop_reason}; stopping {_count(len(running), 'node')}")
+        t0 = time.monotonic()
+        # `stop_last` nodes outlive the others: devices (simulators), so a driver does not
+        # report its device lost while it shuts down, and observers (the run summary), so they
+        # hear the others' last messages.
+        self._stop_children([c for c in running if not c.spec.stop_last])
+        self._stop_children([c for c in running if c.spec.stop_last])
         for child in self._children:
             if child.popen is not None:
                 # Kill what a node left behind in its group, even after it exited itself.
