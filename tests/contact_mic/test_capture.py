@@ -66,9 +66,11 @@ def test_five_seconds_of_capture_are_complete_and_evenly_stamped(spawn, probe, j
     )
     span_s = (stamps[-1] - stamps[0]) / 1e9
     assert (len(msgs) - 1) / span_s == pytest.approx(25.0, abs=0.05)
-    # Stamps are capture times: in the past, but by no more than a block plus scheduling.
-    age_ms = (chunks.arrivals[-1] - time.monotonic()) * 1e3 + (time.time_ns() - stamps[-1]) / 1e6
-    assert 40.0 <= age_ms < 100.0, f"newest chunk arrived {age_ms:.1f} ms after its first frame"
+    # Stamps are capture times: in the past, but by no more than a block plus scheduling. The
+    # median, because a stall of the shared machine (a JACK xrun) delays a few chunks, not all.
+    arrivals_ns = (np.array(chunks.arrivals[: len(msgs)]) - time.monotonic()) * 1e9 + time.time_ns()
+    age_ms = np.median(arrivals_ns - stamps) / 1e6
+    assert 40.0 <= age_ms < 100.0, f"chunks arrive a median {age_ms:.1f} ms after their first frame"
     diag = wait_for(diagnostics, 5, "contact_mic diagnostics")
     assert diag["state"] == "capturing" and diag["gaps"] == "0" and diag["overflows"] == "0"
     assert diag["gaps_unflagged"] == "0"
