@@ -92,16 +92,32 @@ def start_policy(spawn, checkpoint: Path, *params: str):
     )
 
 
-def test_chunks_at_25_hz(spawn, probe, sensors, checkpoint):
+def policy_diagnostics(probe):
+    received = probe.subscribe(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
+
+    def latest() -> dict[str, str]:
+        for array in reversed(list(received.messages)):
+            for s in array.status:
+                if s.name.endswith(": policy"):
+                    return {"message": s.message, **{kv.key: kv.value for kv in s.values}}
+        return {}
+
+    return latest
+
+
+def test_chunks_on_the_25_hz_grid(spawn, probe, sensors, checkpoint):
+    """A chunk every 2nd tick: on 2 shared cores the tiny model's forward (27 ms alone, 30-50 ms
+    beside the sensor processes) does not reliably fit one 40 ms tick, but fits two."""
     chunks = probe.subscribe(JointTrajectory, "/policy/action_chunk", 10)
-    policy = start_policy(spawn, checkpoint, "replan_every:=1")
+    diagnostics = policy_diagnostics(probe)
+    policy = start_policy(spawn, checkpoint, "replan_every:=2")
     wait_for(lambda: len(chunks) >= 5, 60, "the first chunks", on_fail=policy.output)
     n0, t0 = len(chunks), time.monotonic()
-    time.sleep(4.0)
+    time.sleep(6.0)
     msgs = list(chunks.messages)[n0:]
     rate = len(msgs) / (time.monotonic() - t0)
-    print(f"{rate:.2f} chunks/s")
-    assert rate == pytest.approx(25.0, abs=2.0), f"{rate:.1f} chunks/s"
+    print(f"{rate:.2f} chunks/s; policy diagnostics {diagnostics()}")
+    assert rate == pytest.approx(12.5, abs=1.0), f"{rate:.1f} chunks/s; {diagnostics()}"
     for msg in msgs[:10]:
         assert msg.joint_names == NAMES and len(msg.points) == 25
         offsets = [p.time_from_start.sec + p.time_from_start.nanosec / 1e9 for p in msg.points]
@@ -109,9 +125,10 @@ def test_chunks_at_25_hz(spawn, probe, sensors, checkpoint):
         positions = np.array([p.positions for p in msg.points])
         assert positions.shape == (25, 7)
         assert np.all(positions >= LOW - 1e-5) and np.all(positions <= HIGH + 1e-5)
-    stamps = np.array([m.header.stamp.sec + m.header.stamp.nanosec / 1e9 for m in msgs])
-    assert np.all(np.diff(stamps) > 0)  # observation times, one per tick
-    assert np.median(np.diff(stamps)) == pytest.approx(0.04, abs=0.005)
+    stamps = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in msgs])
+    steps = np.diff(stamps)
+    assert np.all(steps % 40_000_000 == 0), "observation times off the 25 Hz grid"
+    assert np.all(steps > 0) and np.median(steps) == 80_000_000
     assert "warm-up forward" in policy.output() and "Traceback" not in policy.output()
 
 

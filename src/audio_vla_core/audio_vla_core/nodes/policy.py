@@ -13,6 +13,7 @@ from collections import deque
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import String
@@ -243,4 +244,8 @@ class PolicyNode(Node):
         super().destroy_node()
 
 
-main = node_main(PolicyNode)
+# rclpy's default executor is Python that holds the GIL for most of each message it takes;
+# beside 60 camera frames and 200 joint states a second the inference thread waited for it.
+# The events executor takes messages in C++: median inference 36 ms instead of 53-71 ms
+# for a 27 ms forward, on 2 cores.
+main = node_main(PolicyNode, executor_factory=EventsExecutor)

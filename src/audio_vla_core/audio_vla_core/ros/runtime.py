@@ -8,7 +8,7 @@ import threading
 from collections.abc import Callable, Sequence
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -19,7 +19,11 @@ EXIT_CONFIG_ERROR = 2
 _STOP_POLL_S = 0.1
 
 
-def run_node(node_factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
+def run_node(
+    node_factory: Callable[[], Node],
+    args: Sequence[str] | None = None,
+    executor_factory: Callable[[], Executor] = SingleThreadedExecutor,
+) -> int:
     """Run one node until SIGINT / SIGTERM and return the process exit code.
 
     The signals only set a flag: the spin loop ends between callbacks and the node is destroyed
@@ -37,7 +41,7 @@ def run_node(node_factory: Callable[[], Node], args: Sequence[str] | None = None
     node: Node | None = None
     try:
         node = node_factory()
-        executor = SingleThreadedExecutor()
+        executor = executor_factory()
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=_STOP_POLL_S)
@@ -55,10 +59,13 @@ def run_node(node_factory: Callable[[], Node], args: Sequence[str] | None = None
     return 0
 
 
-def node_main(node_factory: Callable[[], Node]) -> Callable[[], None]:
+def node_main(
+    node_factory: Callable[[], Node],
+    executor_factory: Callable[[], Executor] = SingleThreadedExecutor,
+) -> Callable[[], None]:
     """Build the ``main()`` a console-script entry point calls."""
 
     def main() -> None:
-        sys.exit(run_node(node_factory, args=sys.argv))
+        sys.exit(run_node(node_factory, args=sys.argv, executor_factory=executor_factory))
 
     return main
