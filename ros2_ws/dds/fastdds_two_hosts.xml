@@ -14,6 +14,8 @@
     multicast) Fast DDS announces itself to this many participant ports per peer; the default 4
     would leave the fifth and later node processes on a host undiscovered.
 
+  - Reliable writers heartbeat every 100 ms, as in the packaged profile.
+
   Discovery itself is unchanged: multicast on the subnet (ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET),
   plus unicast to every address in ROS_STATIC_PEERS. The hosts are kept apart from other robots
   by ROS_DOMAIN_ID, not by this file.
@@ -43,5 +45,13 @@
         <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>
     </participant>
+    <data_writer profile_name="audio_vla_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>100000000</nanosec>
+        </heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>

@@ -94,6 +94,21 @@ def test_shared_memory_segment_is_the_packaged_profiles(root):
     assert shm_segment(root) > 4 * IMAGE_BYTES
 
 
+def test_reliable_writers_heartbeat_every_100_ms_in_both_profiles(schema, root):
+    """So a sample sent as its node stops is acknowledged before the writer goes (3 s default)."""
+    packaged = ET.parse(PACKAGED).getroot()
+    schema.validate(str(PACKAGED))
+
+    def heartbeat_ns(r: ET.Element) -> int:
+        (writer,) = r.iterfind(".//dds:data_writer", NS)
+        assert writer.get("is_default_profile") == "true"
+        period = writer.find("dds:times/dds:heartbeatPeriod", NS)
+        sec, nanosec = (int(period.findtext(f"dds:{k}", namespaces=NS)) for k in ("sec", "nanosec"))
+        return sec * 10**9 + nanosec
+
+    assert heartbeat_ns(root) == heartbeat_ns(packaged) == 100_000_000
+
+
 def test_udp_is_sized_for_images_and_static_peers(root):
     udp = transport_of_type(root, "UDPv4")
     for buffer in ("sendBufferSize", "receiveBufferSize"):

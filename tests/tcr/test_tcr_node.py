@@ -176,6 +176,7 @@ def test_episode_services_refuse_what_cannot_be_done(spawn, probe, camera) -> No
 def test_autostart_scores_without_services_and_reports_the_final_score_at_shutdown(
         spawn, probe) -> None:
     live = probe.subscribe(TcrScore, "/tcr/score/live", TCR_LIVE)
+    final = probe.subscribe(TcrScore, "/tcr/score", TCR_FINAL)
     node = spawn(node_cmd("tcr", "autostart_task:=S5GO", "live_period:=0.2"), name="tcr_node")
     wait_for(lambda: len(live) >= 2, 15, "live scores with no service call",
              on_fail=node.output)
@@ -183,6 +184,9 @@ def test_autostart_scores_without_services_and_reports_the_final_score_at_shutdo
     node.send_signal(signal.SIGINT)
     assert node.wait(10) == 0
     assert "final: S5GO" in node.output()
+    # Sent as the node stopped, and acknowledged before its writer went.
+    assert [m.task for m in final.messages] == ["S5GO"]
+    assert "not acknowledged" not in node.output()
 
 
 def test_an_unknown_autostart_task_is_one_line(spawn) -> None:

@@ -4,6 +4,8 @@
   The default shared-memory segment (512 KB) is smaller than one 640x480 rgb8 image, which makes
   best-effort image topics lose a quarter to a third of their frames; a 16 MB segment plus UDPv4
   (for other hosts) delivers every frame. The publisher's participant is the one that needs it.
+  Reliable writers heartbeat every 100 ms instead of 3 s, so a sample sent just before its node
+  stops (tcr_node's final score) is acknowledged, or repaired, before the writer goes.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -27,5 +29,13 @@
         <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>
     </participant>
+    <data_writer profile_name="audio_vla_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod>
+          <sec>0</sec>
+          <nanosec>100000000</nanosec>
+        </heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>

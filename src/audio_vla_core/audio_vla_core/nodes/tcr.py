@@ -19,6 +19,7 @@ from datetime import datetime
 import cv2
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Image
@@ -32,6 +33,8 @@ from audio_vla_core.ros.runtime import node_main
 from audio_vla_core.tcr.scoring import EpisodeScorer, Score, TaskConfig, get_task
 from audio_vla_msgs.msg import ScaleReading, TcrScore
 from audio_vla_msgs.srv import StartEpisode, StopEpisode
+
+FINAL_ACK_TIMEOUT_S = 1.0  # acks follow the writers' 100 ms heartbeat (fastdds_localhost.xml)
 
 # Image encodings the whiteboard scorer accepts, as conversions to RGB.
 TO_RGB: dict[str, Callable[[np.ndarray], np.ndarray]] = {
@@ -161,6 +164,11 @@ class TcrNode(Node):
             episode = self._episode
             self.get_logger().info(f"episode {episode.episode_id} final: "
                                    f"{self._finish(episode).summary()}")
+            # Reliable delivery needs the writer: leaving at once, the score can be lost.
+            if not self._final.wait_for_all_acked(Duration(seconds=FINAL_ACK_TIMEOUT_S)):
+                self.get_logger().warn(
+                    f"the final score was not acknowledged within {FINAL_ACK_TIMEOUT_S:g} s; "
+                    "a subscriber may have missed it")
         super().destroy_node()
 
     def _on_image(self, data: bytes) -> None:
