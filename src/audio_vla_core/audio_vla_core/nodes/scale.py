@@ -15,6 +15,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.time import Time
 from std_srvs.srv import Trigger
 
 from audio_vla_core.ros import diagnostics, qos
@@ -39,6 +40,7 @@ class ScaleNode(Node):
         self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
         self.create_service(Trigger, "~/tare", self._tare)
         self._last: ScaleSample | None = None
+        self._last_stamp = Time(clock_type=self.get_clock().clock_type)
         self._period_readings = 0
         self._reported_rejected = 0
         self._last_report = time.monotonic()
@@ -55,7 +57,10 @@ class ScaleNode(Node):
     def _publish(self, sample: ScaleSample) -> None:
         msg = ScaleReading(grams=sample.grams, stable=sample.stable, raw_unit=sample.unit)
         age = Duration(nanoseconds=int((time.monotonic() - sample.time) * 1e9))
-        msg.header.stamp = (self.get_clock().now() - age).to_msg()
+        # Two clock reads per sample: a preemption between them must not send stamps backwards.
+        stamp = max(self.get_clock().now() - age, self._last_stamp)
+        self._last_stamp = stamp
+        msg.header.stamp = stamp.to_msg()
         msg.header.frame_id = self.config.frame_id
         self._pub.publish(msg)
         self._last = sample
