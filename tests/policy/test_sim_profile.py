@@ -15,13 +15,16 @@ AUDIO_VLA = str(Path(sys.executable).with_name("audio-vla"))
 def test_sim_profile_executes_chunks_at_25_hz_and_summarises_the_run(tmp_path, ros_env):
     summary = tmp_path / "summary.json"
     run = subprocess.run(
-        [AUDIO_VLA, "up", "sim", "--duration", "22", "--workspace", str(REPO / "ros2_ws"),
+        # The policy's start (torch, the checkpoint, a warm-up forward) took 17 s of a run
+        # beside two busy processes: the duration leaves room for that and 20 s of execution.
+        [AUDIO_VLA, "up", "sim", "--duration", "40", "--workspace", str(REPO / "ros2_ws"),
          "--set", f"run_summary.summary_path={summary}"],
-        capture_output=True, text=True, timeout=90, env=ros_env,
+        capture_output=True, text=True, timeout=120, env=ros_env,
     )
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-2000:]
     s = json.loads(summary.read_text())
     assert s["chunks"] > 40  # a new chunk five times a second once warmed up
+    assert s["executed_action_rate_hz"] is not None, json.dumps(s, indent=1)
     assert abs(s["executed_action_rate_hz"] - 25.0) < 0.5, json.dumps(s, indent=1)
     assert s["executed_actions"] > 200
     assert s["refusals"] < 0.1 * s["chunks"], s  # stale inputs happen on a loaded machine
