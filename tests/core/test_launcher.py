@@ -21,6 +21,7 @@ from audio_vla_core.ros.conversions import msg_to_audio, msg_to_image
 from audio_vla_core.signals import pattern_image, read_counter, tone
 from audio_vla_msgs.msg import AudioChunk
 from support.processes import wait_for
+from support.rates import fitted_rate
 
 REPO = Path(__file__).resolve().parents[2]
 WORKSPACE = REPO / "ros2_ws"
@@ -96,8 +97,8 @@ def test_smoke_profile_carries_image_and_audio_across_processes(spawn, probe, tm
     assert np.all(np.diff(firsts) == 1764), "audio chunks lost between processes"
 
     # Rates measured on arrival at this process.
-    img_rate = (n_img - 1) / (images.arrivals[n_img - 1] - images.arrivals[0])
-    aud_rate = (n_aud - 1) / (chunks.arrivals[n_aud - 1] - chunks.arrivals[0])
+    img_rate = fitted_rate(images.arrivals[:n_img])
+    aud_rate = fitted_rate(chunks.arrivals[:n_aud])
     assert img_rate == pytest.approx(30.0, abs=1.5)
     assert aud_rate == pytest.approx(25.0, abs=1.0)
     print(

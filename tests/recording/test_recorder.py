@@ -20,6 +20,7 @@ from audio_vla_core.recording.recover import recover
 from audio_vla_core.signals import pattern_image, read_counter
 from audio_vla_msgs.srv import StartEpisode, StopEpisode
 from support.processes import wait_for
+from support.rates import fitted_rate
 
 BIN = Path(sys.executable).parent
 IMAGE = "/cameras/third_person/image_raw"
@@ -112,11 +113,8 @@ def test_episode_bag_reads_back_with_rosbags_and_mcap(spawn, probe, tmp_path, re
     assert np.all(np.diff(counters) == 1), "images missing from the bag"
     assert np.all(np.diff(firsts) == 1764), "audio chunks missing from the bag"
     for topic, rate in ((IMAGE, 30.0), (AUDIO, 25.0)):
-        # Fitted over the whole episode: a source that stalled once and caught up in a burst
-        # at either end (seen: audio read 26.8/s from first to last) keeps its true rate.
         arrivals = np.array(times[topic]) / 1e9
-        slope = np.polyfit(np.arange(arrivals.size), arrivals - arrivals[0], 1)[0]
-        assert 1.0 / slope == pytest.approx(rate, rel=0.05)
+        assert fitted_rate(arrivals) == pytest.approx(rate, rel=0.05)
         assert arrivals[-1] - arrivals[0] > 4.5
 
     # An independent reader: mcap with its ROS 2 decoder, through the file's own index.

@@ -1,0 +1,16 @@
+"""Message rates that a stall does not distort."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+
+def fitted_rate(times_s: Sequence[float]) -> float:
+    """Messages per second from a line fitted to every arrival time, not the first and last:
+    a source that stalls once and catches up in a burst at either end keeps its true rate
+    (seen: audio at 26.8/s from first to last arrival)."""
+    times = np.asarray(times_s, dtype=float)
+    slope = np.polyfit(np.arange(times.size), times - times[0], 1)[0]
+    return 1.0 / slope
