@@ -31,6 +31,9 @@ RATES = {
 }
 
 
+# A whole graph on 2 shared cores: a loaded runner can starve it for seconds (inference
+# p50 181 ms instead of 36 ms seen), so one rerun; pytest reports it as R.
+@pytest.mark.flaky(reruns=1)
 @pytest.mark.slow
 def test_ten_seconds_of_sim_teleop(tmp_path, ros_env):
     out = tmp_path / "bags"
