@@ -10,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
 
 from audio_vla_core.ros import qos
 from audio_vla_core.ros.conversions import msg_to_audio
 from audio_vla_msgs.msg import AudioChunk
+from support.graph import diagnostics_of
 from support.jack import PERIOD, PRIORITY
 from support.processes import wait_for
 
@@ -27,26 +27,9 @@ def start_node(spawn, *params: str):
     return spawn([NODE, "--ros-args", "-p", "device:=system", *args], name="contact_mic")
 
 
-def diagnostics_of(probe):
-    received = probe.subscribe(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
-
-    def latest() -> dict[str, str] | None:
-        for array in reversed(list(received.messages)):
-            for status in array.status:
-                if status.name.startswith("contact_mic"):
-                    return {
-                        "level": status.level,
-                        "message": status.message,
-                        **{kv.key: kv.value for kv in status.values},
-                    }
-        return None
-
-    return latest
-
-
 def test_five_seconds_of_capture_are_complete_and_evenly_stamped(spawn, probe, jack_server):
     chunks = probe.subscribe(AudioChunk, "/contact_mic/audio", qos.AUDIO)
-    diagnostics = diagnostics_of(probe)
+    diagnostics = diagnostics_of(probe, "contact_mic")
     node = start_node(spawn)
     wait_for(lambda: len(chunks) >= 1, 15, "first audio chunk", on_fail=node.output)
     time.sleep(5.5)
@@ -100,7 +83,7 @@ JACK_CLIENT = f"SCHED_FIFO {PRIORITY - 5}"  # what jackd gives its clients' proc
     ],
 )
 def test_capture_thread_gets_the_realtime_priority(spawn, probe, jack_server, priority, scheduling):
-    diagnostics = diagnostics_of(probe)
+    diagnostics = diagnostics_of(probe, "contact_mic")
     node = start_node(spawn, f"realtime_priority:={priority}")
     diag = wait_for(
         lambda: (d := diagnostics()) and d.get("capture_thread") and d,
@@ -222,7 +205,7 @@ def test_unknown_device_lists_the_inputs(spawn, jack_server):
 @pytest.mark.slow
 def test_device_loss_is_reported_and_the_device_reopened(spawn, probe, jack_server):
     chunks = probe.subscribe(AudioChunk, "/contact_mic/audio", qos.AUDIO)
-    diagnostics = diagnostics_of(probe)
+    diagnostics = diagnostics_of(probe, "contact_mic")
     node = start_node(spawn)
     wait_for(lambda: len(chunks) >= 10, 15, "capture running", on_fail=node.output)
     jack_server.stop()

@@ -11,12 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import soundfile as sf
-from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from audio_vla_core.ros import qos
 from support.checkpoints import HIGH, LOW, tiny_checkpoint
+from support.graph import diagnostics_of
 from support.processes import wait_for
 
 BIN = Path(sys.executable).parent
@@ -92,24 +92,11 @@ def start_policy(spawn, checkpoint: Path, *params: str):
     )
 
 
-def policy_diagnostics(probe):
-    received = probe.subscribe(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
-
-    def latest() -> dict[str, str]:
-        for array in reversed(list(received.messages)):
-            for s in array.status:
-                if s.name.endswith(": policy"):
-                    return {"message": s.message, **{kv.key: kv.value for kv in s.values}}
-        return {}
-
-    return latest
-
-
 def test_chunks_on_the_25_hz_grid(spawn, probe, sensors, checkpoint):
     """A chunk every 2nd tick: on 2 shared cores the tiny model's forward (27 ms alone, 30-50 ms
     beside the sensor processes) does not reliably fit one 40 ms tick, but fits two."""
     chunks = probe.subscribe(JointTrajectory, "/policy/action_chunk", 10)
-    diagnostics = policy_diagnostics(probe)
+    diagnostics = diagnostics_of(probe, suffix=": policy")
     policy = start_policy(spawn, checkpoint, "replan_every:=2")
     wait_for(lambda: len(chunks) >= 5, 60, "the first chunks", on_fail=policy.output)
     n0, t0 = len(chunks), time.monotonic()
@@ -134,7 +121,7 @@ def test_chunks_on_the_25_hz_grid(spawn, probe, sensors, checkpoint):
 
 def test_stale_audio_means_no_chunk_and_a_diagnostic(spawn, probe, sensors, checkpoint):
     chunks = probe.subscribe(JointTrajectory, "/policy/action_chunk", 10)
-    diagnostics = probe.subscribe(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
+    diagnostics = diagnostics_of(probe, suffix=": policy")
     policy = start_policy(spawn, checkpoint, "replan_every:=2")
     wait_for(lambda: len(chunks) >= 5, 60, "the first chunks", on_fail=policy.output)
     sensors.send_signal(signal.SIGKILL)  # the contact microphone goes silent
@@ -143,14 +130,8 @@ def test_stale_audio_means_no_chunk_and_a_diagnostic(spawn, probe, sensors, chec
     time.sleep(1.5)
     assert len(chunks) == n, "chunks published on stale audio"
 
-    def policy_warning():
-        for array in reversed(list(diagnostics.messages)):
-            for s in array.status:
-                if s.name.endswith(": policy") and s.level == bytes([1]):
-                    return s.message
-        return None
-
-    message = wait_for(policy_warning, 5, "a WARN diagnostic from the policy")
+    message = wait_for(lambda: (d := diagnostics()) and d["level"] == bytes([1]) and d["message"],
+                       5, "a WARN diagnostic from the policy")
     assert "no chunk: audio ends" in message and "before the tick (limit 100 ms)" in message
     assert "no chunk: audio ends" in policy.output()
 

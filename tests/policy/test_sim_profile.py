@@ -1,5 +1,5 @@
-"""The `sim` profile (what `make demo` runs): the shipped checkpoint drives the simulated arm
-through the real driver, and the run ends with its summary."""
+"""The `sim` profile (piper-sim's kinematic arm, no MuJoCo): the shipped checkpoint drives the
+simulated arm through the real driver, and the run ends with its summary."""
 
 from __future__ import annotations
 
@@ -8,15 +8,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
+from support.rates import WHOLE_GRAPH_RERUN
 
 REPO = Path(__file__).resolve().parents[2]
 AUDIO_VLA = str(Path(sys.executable).with_name("audio-vla"))
 
 
-# A whole graph on 2 shared cores: a loaded runner can starve it for seconds (inference
-# p50 181 ms instead of 36 ms seen), so one rerun; pytest reports it as R.
-@pytest.mark.flaky(reruns=1)
+@WHOLE_GRAPH_RERUN
 def test_sim_profile_executes_chunks_at_25_hz_and_summarises_the_run(tmp_path, ros_env):
     summary = tmp_path / "summary.json"
     run = subprocess.run(

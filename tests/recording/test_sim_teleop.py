@@ -14,6 +14,7 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
 from audio_vla_core.recording import types
+from support.rates import WHOLE_GRAPH_RERUN
 
 AUDIO_VLA = str(Path(sys.executable).parent / "audio-vla")
 REPO = Path(__file__).resolve().parents[2]
@@ -31,9 +32,7 @@ RATES = {
 }
 
 
-# A whole graph on 2 shared cores: a loaded runner can starve it for seconds (inference
-# p50 181 ms instead of 36 ms seen), so one rerun; pytest reports it as R.
-@pytest.mark.flaky(reruns=1)
+@WHOLE_GRAPH_RERUN
 @pytest.mark.slow
 def test_ten_seconds_of_sim_teleop(tmp_path, ros_env):
     out = tmp_path / "bags"

@@ -8,15 +8,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
+from support.rates import WHOLE_GRAPH_RERUN
 
 REPO = Path(__file__).resolve().parents[2]
 AUDIO_VLA = str(Path(sys.executable).with_name("audio-vla"))
 
 
-# A whole graph on 2 shared cores: a loaded runner can starve it for seconds (inference
-# p50 181 ms instead of 36 ms seen), so one rerun; pytest reports it as R.
-@pytest.mark.flaky(reruns=1)
+@WHOLE_GRAPH_RERUN
 def test_the_shipped_policy_erases_the_board_at_25_hz(tmp_path, ros_env):
     summary = tmp_path / "summary.json"
     run = subprocess.run(

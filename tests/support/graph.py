@@ -8,10 +8,13 @@ from collections.abc import Callable
 from typing import Any
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
+
+from audio_vla_core.ros.qos import DIAGNOSTICS
 
 
 class Received:
@@ -83,3 +86,24 @@ class GraphProbe:
         self._executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
+
+
+def diagnostics_of(
+    probe: GraphProbe, prefix: str = "", suffix: str = ""
+) -> Callable[[], dict[str, Any] | None]:
+    """A function giving the newest /diagnostics status whose name starts with ``prefix`` and
+    ends with ``suffix``, as a dict of its level, message and values."""
+    received = probe.subscribe(DiagnosticArray, "/diagnostics", DIAGNOSTICS)
+
+    def latest() -> dict[str, Any] | None:
+        for array in reversed(list(received.messages)):
+            for status in array.status:
+                if status.name.startswith(prefix) and status.name.endswith(suffix):
+                    return {
+                        "level": status.level,
+                        "message": status.message,
+                        **{kv.key: kv.value for kv in status.values},
+                    }
+        return None
+
+    return latest

@@ -5,6 +5,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import pytest
+
+# For an end-to-end run that measures a whole graph's rates on 2 shared cores: a loaded runner
+# can starve it for seconds (inference p50 181 ms instead of 36 ms seen), so one rerun; pytest
+# reports it as R, and a second miss fails.
+WHOLE_GRAPH_RERUN = pytest.mark.flaky(reruns=1)
 
 
 def fitted_rate(times_s: Sequence[float]) -> float:

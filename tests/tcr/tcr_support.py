@@ -3,12 +3,6 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable
-from typing import Any
-
-from diagnostic_msgs.msg import DiagnosticArray
-
-from audio_vla_core.ros import qos
 
 # A node's console-script main, run by this interpreter (works before and after the
 # executables are installed).
@@ -33,22 +27,3 @@ def node_cmd(module: str, *params: str, extra: tuple[str, ...] = ()) -> list[str
 
 def cli_cmd(*args: str) -> list[str]:
     return [sys.executable, "-c", CLI_SCRIPT, *args]
-
-
-def diagnostics_of(probe: Any, prefix: str) -> Callable[[], dict[str, Any] | None]:
-    """A function giving the newest diagnostic status whose name starts with ``prefix``, as a
-    dict of its level, message and values."""
-    received = probe.subscribe(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
-
-    def latest() -> dict[str, Any] | None:
-        for array in reversed(list(received.messages)):
-            for status in array.status:
-                if status.name.startswith(prefix):
-                    return {
-                        "level": status.level,
-                        "message": status.message,
-                        **{kv.key: kv.value for kv in status.values},
-                    }
-        return None
-
-    return latest

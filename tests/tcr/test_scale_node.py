@@ -9,10 +9,11 @@ import time
 import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
 from std_srvs.srv import Trigger
-from tcr_support import diagnostics_of, node_cmd
+from tcr_support import node_cmd
 
 from audio_vla_core.nodes.scale import READINGS
 from audio_vla_msgs.msg import ScaleReading
+from support.graph import diagnostics_of
 from support.processes import wait_for
 
 CYCLE = ["ST,GS,+ 0.1000 kg", "US,GS,+  99.50 g", "ST,GS,+ 100.0\x7f g", "ST,GS,+ 100.00 g"]

@@ -13,13 +13,14 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
 from sensor_msgs.msg import Image
 from tcr_boards import Arm, Scene, draw_marks, eraser_over_ink, render_board, to_camera, wipe_left
-from tcr_support import diagnostics_of, node_cmd
+from tcr_support import node_cmd
 
 from audio_vla_core.ros import qos
 from audio_vla_core.ros.conversions import image_to_msg
 from audio_vla_core.ros.qos import TCR_FINAL, TCR_LIVE
 from audio_vla_msgs.msg import TcrScore
 from audio_vla_msgs.srv import StartEpisode, StopEpisode
+from support.graph import diagnostics_of
 from support.processes import wait_for
 
 IMAGES = "/cameras/third_person/image_raw"
