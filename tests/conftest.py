@@ -8,6 +8,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -16,6 +17,14 @@ from support.processes import ManagedProcess  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 VENV_BIN = Path(sys.executable).parent
+
+# Property tests: reproducible (derandomized, no example database) and free of wall-clock
+# deadlines, which a loaded 2-core runner would miss; a few seconds in all.
+settings.register_profile(
+    "suite", derandomize=True, database=None, deadline=None, max_examples=200,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "suite"))
 
 # One private DDS domain per test session, localhost only, so parallel runs never meet.
 # Domains above 101 map to ports in the ephemeral range, where they can clash with other sockets.
