@@ -1,16 +1,22 @@
-"""The WAV/FLAC file source: blocks, stamps, pacing, looping and format errors."""
+"""The audio sources: the WAV/FLAC file (blocks, stamps, pacing, looping, format errors and
+damage) and the device source's reading of its capture worker's records."""
 
 from __future__ import annotations
 
+import io
+import subprocess
+import threading
 import time
 
 import numpy as np
 import pytest
 import soundfile as sf
 
+from contact_mic.capture_worker import BLOCK as BLOCK_HEADER
+from contact_mic.capture_worker import DATA, READY, RECORD
 from contact_mic.config import ContactMicConfig
 from contact_mic.errors import AudioFileError
-from contact_mic.sources import FileSource
+from contact_mic.sources import DeviceSource, FileSource
 from contact_mic.stats import CaptureStats
 
 SR = 44100
@@ -119,3 +125,107 @@ def test_stats_level_and_gaps(wav):
 def test_config_rejects_impossible_realtime_priorities(priority):
     with pytest.raises(ValueError, match=r"realtime_priority must be 0 \(off\) or 1..99"):
         ContactMicConfig(realtime_priority=priority)
+
+
+def delivered_match(blocks, expected):
+    """Every block holds the file's frames at its index, and the indices account for losses."""
+    end = 0
+    for b in blocks:
+        assert b.first_frame == end + b.lost_frames
+        np.testing.assert_array_equal(b.data, expected[b.first_frame : b.first_frame + len(b.data)])
+        end = b.first_frame + len(b.data)
+    return end
+
+
+def test_a_damaged_stretch_of_flac_is_skipped_and_reading_goes_on(wav, caplog):
+    path, expected = wav
+    raw = bytearray(path.read_bytes())
+    middle = len(raw) // 2
+    raw[middle : middle + 200] = bytes(200)
+    path.write_bytes(raw)
+    with FileSource(ContactMicConfig(file=str(path), realtime=False)) as source:
+        blocks = read_all(source)
+    assert delivered_match(blocks, expected) == len(expected)  # the end is read again
+    lost = sum(b.lost_frames for b in blocks)
+    assert 0 < lost <= 4 * BLOCK and source.damaged_blocks == lost // BLOCK
+    assert "skipping frames from" in caplog.text and "does not decode" in caplog.text
+
+
+def test_a_truncated_flac_ends_after_what_it_holds(wav):
+    path, expected = wav
+    path.write_bytes(path.read_bytes()[: path.stat().st_size * 2 // 3])
+    with FileSource(ContactMicConfig(file=str(path), realtime=False)) as source:
+        blocks = read_all(source)
+        assert source.finished and source.damaged_blocks > 0
+    assert 0 < delivered_match(blocks, expected) < len(expected)
+
+
+def test_blocks_with_samples_that_are_not_finite_are_dropped_as_lost(tmp_path, caplog):
+    data = np.zeros((BLOCK * 5, 2), np.float32)
+    data[BLOCK * 2 + 7, 1] = np.nan
+    data[BLOCK * 3 + 1, 0] = np.inf
+    path = tmp_path / "float.wav"
+    sf.write(path, data, SR, subtype="FLOAT")
+    with FileSource(ContactMicConfig(file=str(path), realtime=False)) as source:
+        blocks = read_all(source)
+    assert [(b.first_frame, b.lost_frames) for b in blocks] == [
+        (0, 0), (BLOCK, 0), (4 * BLOCK, 2 * BLOCK)]
+    assert source.damaged_blocks == 2
+    assert caplog.text.count("samples that are not finite numbers") == 1  # one damaged stretch
+
+
+@pytest.mark.parametrize(("name", "content", "message"), [
+    ("contact.raw", bytes(400), r"contact.raw: headerless \(RAW\) audio is not supported"),
+    ("contact.wav", b"RIFF" + bytes(60), r"cannot read audio file .*contact.wav: "),
+    ("folder.wav", None, r"cannot read audio file .*folder.wav"),
+])
+def test_files_that_are_no_audio_are_audio_file_errors(tmp_path, name, content, message):
+    path = tmp_path / name
+    if content is None:
+        path.mkdir()
+    else:
+        path.write_bytes(content)
+    with pytest.raises(AudioFileError, match=message):
+        FileSource(ContactMicConfig(file=str(path))).open()
+
+
+def record(kind: bytes, payload: bytes) -> bytes:
+    return RECORD.pack(kind, len(payload)) + payload
+
+
+def block_record(first: int, lost: int, overflow: int, frames: int = 4) -> bytes:
+    samples = np.full((frames, 2), 0.25, np.float32).tobytes()
+    return record(DATA, BLOCK_HEADER.pack(first, 10**9, lost, overflow, frames) + samples)
+
+
+class FakeWorker:
+    """A capture worker that has written ``output`` and exited."""
+
+    def __init__(self, output: bytes) -> None:
+        self.stdout = io.BytesIO(output)
+
+    def poll(self) -> int:
+        return 0
+
+
+@pytest.mark.parametrize("broken", [
+    record(DATA, BLOCK_HEADER.pack(8, 10**9, 0, 0, 4) + bytes(8)),  # fewer frames than announced
+    block_record(8, 0, 0)[:-5],  # cut off as the worker died
+], ids=["short-block", "cut-off"])
+def test_device_overflow_is_counted_and_a_broken_record_ends_the_worker_cleanly(
+        monkeypatch, broken):
+    output = record(READY, b"Fake mic") + block_record(0, 0, 0) + block_record(8, 4, 1) + broken
+    monkeypatch.setattr(subprocess, "Popen", lambda *args, **kw: FakeWorker(output))
+    errors: list = []
+    monkeypatch.setattr(threading, "excepthook", errors.append)
+    source = DeviceSource(ContactMicConfig())
+    source.open()
+    try:
+        first, second = source.read(1.0), source.read(1.0)
+        assert source.read(0.2) is None  # the worker's end: the node sees a stall and reopens
+    finally:
+        source.close()
+    assert source.device_name == "Fake mic" and not errors
+    assert (first.first_frame, second.first_frame, second.lost_frames) == (0, 8, 4)
+    assert source.overflows == 1 and source.unflagged_gaps == 0
+    np.testing.assert_array_equal(second.data, np.full((4, 2), 0.25, np.float32))

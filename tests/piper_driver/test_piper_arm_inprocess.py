@@ -109,6 +109,26 @@ def test_garbage_is_counted_per_id_and_feedback_goes_on(channel: str) -> None:
         sim.close()
 
 
+def test_garbled_slcan_lines_are_counted_and_the_next_frames_decode(tmp_path) -> None:
+    sim = SimRunner(SimulatedPiper(SimConfig(driver_info_hz=0, low_speed_hz=0)),
+                    SlcanServer(tmp_path / "piper"), garbage_hz=50.0)
+    sim.start()
+    samples: list = []
+    arm = PiperArm(BusConfig(interface="slcan", channel=str(tmp_path / "piper")),
+                   on_state=samples.append)
+    arm.start()
+    try:  # each garbage burst ends with a line that is not even a frame ("tXYZ8GG")
+        wait_for(lambda: arm.link_errors >= 10, 5.0, "undecodable lines counted")
+        assert arm.counters.unknown[0x7F0] >= 10 and arm.counters.malformed[0x2A5] >= 10
+        assert arm.connected and arm.faults == 0 and arm.generation == 1
+        n, errors = len(samples), arm.link_errors
+        wait_for(lambda: len(samples) >= n + 20 and arm.link_errors > errors, 3.0,
+                 "complete cycles between further garbage")
+    finally:
+        arm.close()
+        sim.close()
+
+
 def test_bus_off_closes_and_reopens_with_a_new_generation(channel: str) -> None:
     sim, _ = start_sim(channel)
     arm, samples = collect(channel, reconnect_min_s=0.05)

@@ -8,6 +8,7 @@ import threading
 import can
 import pytest
 
+from piper_driver.errors import FrameValueError
 from piper_driver.sim.link import RawFrame
 from piper_driver.sim.slcan import SlcanServer, encode_frame, parse_frame
 
@@ -32,15 +33,43 @@ def test_timestamps_are_appended_as_four_hex_digits() -> None:
 
 @pytest.mark.parametrize(("line", "match"), [
     (b"t2A", "truncated"),
-    (b"tXYZ8", "bad id or length"),
-    (b"t2A59" + b"00" * 9, "out of range"),
+    (b"T1ABCDEF", "truncated"),
+    (b"tXYZ8", r"bad id b'XYZ' \(want 3 hex digits\)"),
+    (b"t-1F0", r"bad id b'-1F'"),  # int(x, 16) would read -31
+    (b"t+1F0", r"bad id b'\+1F'"),
+    (b"t1_20", r"bad id b'1_2'"),  # int(x, 16) would read 0x12
+    (b"t 120", r"bad id b' 12'"),
+    (b"T-0000001" b"0", r"bad id b'-0000001' \(want 8 hex digits\)"),
+    (b"t12\xd9\xa3", r"bad id"),
+    (b"t2A59" + b"00" * 9, r"bad length b'9' \(want a digit 0-8\)"),
+    (b"t2A5-", r"bad length b'-'"),
+    (b"t1232  12", r"bad data \(not hex digits\)"),  # bytes.fromhex would skip the spaces
+    (b"t1232\t012", "bad data"),
+    (b"t12320x12", "bad data"),
     (b"t2A52001", "2 data bytes announced, 1.5 given"),
-    (b"t80000", "out of range"),  # 0x800 is not an 11-bit id
+    (b"t2A5100" b"03E8", "1 data bytes announced, 3 given"),  # a device's timestamp
+    (b"t80000", r"id 0x800 out of range for a 11-bit frame"),
+    (b"T200000000", r"id 0x20000000 out of range for a 29-bit frame"),
+    (b"r1232" b"00", "remote frame with data"),
     (b"x1", "not a frame command"),
+    (b"", "not a frame command"),
 ])
-def test_malformed_lines_are_value_errors(line: bytes, match: str) -> None:
-    with pytest.raises(ValueError, match=match):
+def test_malformed_lines_are_frame_value_errors(line: bytes, match: str) -> None:
+    with pytest.raises(FrameValueError, match=match):
         parse_frame(line)
+
+
+def test_hex_digits_may_be_lower_case() -> None:
+    assert parse_frame(b"t2a52abff") == RawFrame(0x2A5, H("ABFF"))
+
+
+@pytest.mark.parametrize("frame", [
+    RawFrame(0x800, b""), RawFrame(0x20000000, b"", extended=True), RawFrame(-1, b""),
+    RawFrame(0x123, bytes(9)),
+])
+def test_frames_slcan_cannot_carry_are_refused_by_the_encoder(frame: RawFrame) -> None:
+    with pytest.raises(FrameValueError, match="SLCAN cannot carry"):
+        encode_frame(frame)
 
 
 class RawClient:
@@ -198,3 +227,21 @@ def test_reopening_the_channel_while_feedback_is_written_is_safe(server: SlcanSe
         thread.join()
         client.close()
     assert not errors
+
+
+def test_bad_lines_are_refused_and_counted_and_the_next_frame_gets_through(
+        server: SlcanServer) -> None:
+    client = RawClient(str(server.path))
+    try:
+        for command, reply in ((b"O\r", b"\r"), (b"t-1F0\r", b"\a"), (b"t1232  12\r", b"\a"),
+                               (b"t1_20\r", b"\a"), (b"s12 4\r", b"\a"), (b"M\r", b"\a"),
+                               (b"A" * 100, b"\a")):  # no CR: refused once it cannot be a line
+            os.write(client.fd, command)
+            pump(server)
+            assert client.read() == reply, command
+        os.write(client.fd, b"\rt1230\r")
+        assert pump(server) == RawFrame(0x123, b"")
+        assert client.read() == b"z\r"  # the empty command before it has no reply
+        assert server.counters == {"bad_frame": 3, "bad_command": 2, "overlong": 1}
+    finally:
+        client.close()

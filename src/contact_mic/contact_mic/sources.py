@@ -2,12 +2,15 @@
 
 A source hands out `CapturedBlock`s from its own thread of delivery (the PortAudio callback, or
 the caller's thread for files); `read()` never blocks longer than its timeout, so the node can
-notice a stalled device.
+notice a stalled device. A block of a file that does not decode, or holds samples that are not
+finite numbers, is skipped like a lost block: counted, logged, and announced by the next block's
+``lost_frames``.
 """
 
 from __future__ import annotations
 
 import abc
+import logging
 import queue
 import subprocess
 import sys
@@ -29,6 +32,8 @@ from contact_mic.errors import (
     DeviceUnavailableError,
     UnsupportedSettingsError,
 )
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -132,6 +137,9 @@ class DeviceSource(AudioSource):
                 break
             kind, length = RECORD.unpack(head)
             payload = stream.read(length)
+            if len(payload) < length or (kind == DATA and not _whole_block(payload, channels)):
+                message = "DeviceUnavailableError\nthe capture worker sent a broken record"
+                break
             if kind == DATA:
                 first, stamp, lost, overflow, frames = BLOCK.unpack_from(payload)
                 data = np.frombuffer(payload, np.float32, offset=BLOCK.size).reshape(
@@ -141,10 +149,10 @@ class DeviceSource(AudioSource):
                 self.unflagged_gaps += bool(lost and not overflow)
                 self._queue.put(CapturedBlock(first, data, stamp, lost))
             elif kind == SCHEDULING:
-                self.capture_thread = payload.decode()
+                self.capture_thread = payload.decode(errors="replace")
             elif kind == READY:
                 announced = True
-                ready.put(_Ready(payload.decode()))
+                ready.put(_Ready(payload.decode(errors="replace")))
             else:
                 message = payload.decode(errors="replace")
                 break
@@ -187,6 +195,14 @@ class DeviceSource(AudioSource):
             self._reader = None
 
 
+def _whole_block(payload: bytes, channels: int) -> bool:
+    """A block record holds its header and exactly the frames it announces."""
+    if len(payload) < BLOCK.size:
+        return False
+    frames = BLOCK.unpack_from(payload)[-1]
+    return len(payload) == BLOCK.size + frames * channels * 4
+
+
 @dataclass(frozen=True)
 class _Ready:
     name: str
@@ -199,7 +215,11 @@ _WORKER_ERRORS: dict[str, type[ContactMicError]] = {
 
 
 class FileSource(AudioSource):
-    """A WAV/FLAC file cut into step-sized blocks, paced in real time or as fast as read."""
+    """A WAV/FLAC file cut into step-sized blocks, paced in real time or as fast as read.
+
+    libsndfile's decoders stop for good at damage (a FLAC frame that lost sync), so a block that
+    does not decode is skipped by reopening the file just past it.
+    """
 
     def __init__(self, config: ContactMicConfig) -> None:
         self._config = config
@@ -207,20 +227,20 @@ class FileSource(AudioSource):
         self._file: Any = None
         self._next_frame = 0
         self._start_ns = 0
+        self._pos = 0  # where the next block starts in the file (differs when looping)
+        self._length = 0  # frames in the file, as its header says
+        self._lost = 0  # frames skipped since the last block delivered
+        self._reopen = False
         self.finished = False
+        self.damaged_blocks = 0
 
     @property
     def description(self) -> str:
         return f"file '{self._path}'"
 
     def open(self) -> None:
-        import soundfile as sf
-
         c = self._config
-        try:
-            self._file = sf.SoundFile(str(self._path))
-        except (OSError, RuntimeError) as e:  # soundfile raises LibsndfileError(RuntimeError)
-            raise AudioFileError(f"cannot read audio file {self._path}: {e}") from e
+        self._file = self._open_file()
         if self._file.samplerate != c.sample_rate or self._file.channels != c.channels:
             found = f"{self._file.channels} ch at {self._file.samplerate} Hz"
             self._file.close()
@@ -228,7 +248,21 @@ class FileSource(AudioSource):
                 f"{self._path} is {found}; the node is set to {c.channels} ch at "
                 f"{c.sample_rate} Hz (set sample_rate/channels to match the file)"
             )
+        self._length = self._file.frames
         self._start_ns = time.time_ns()
+
+    def _open_file(self) -> Any:
+        import soundfile as sf
+
+        try:
+            return sf.SoundFile(str(self._path))
+        except TypeError as e:  # soundfile's answer to a .raw name: headerless audio
+            raise AudioFileError(
+                f"cannot read audio file {self._path}: headerless (RAW) audio is not supported; "
+                "use a WAV or FLAC file"
+            ) from e
+        except (OSError, RuntimeError) as e:  # soundfile raises LibsndfileError(RuntimeError)
+            raise AudioFileError(f"cannot read audio file {self._path}: {e}") from e
 
     def read(self, timeout: float) -> CapturedBlock | None:
         c = self._config
@@ -244,24 +278,59 @@ class FileSource(AudioSource):
                 return None
             if wait > 0:
                 time.sleep(wait)
-        data = self._read_block()
+        try:
+            data = self._read_block()
+        except (AudioFileError, RuntimeError) as e:
+            self._skip_damaged(str(e))
+            return None
         if not len(data):
             self.finished = True
             return None
-        block = CapturedBlock(self._next_frame, data, stamp)
+        if not np.isfinite(data).all():
+            self._drop(len(data), "samples that are not finite numbers")
+            return None
+        block = CapturedBlock(self._next_frame, data, stamp, self._lost)
         self._next_frame += len(data)
+        self._lost = 0
         return block
 
     def _read_block(self) -> np.ndarray:
+        if self._reopen:
+            self._file = self._open_file()
+            self._file.seek(self._pos)
+            self._reopen = False
         frames = self._config.block_frames
         data = self._file.read(frames, dtype="float32", always_2d=True)
         if len(data) < frames and self._config.loop:
             self._file.seek(0)
             rest = self._file.read(frames - len(data), dtype="float32", always_2d=True)
             data = np.concatenate([data, rest])
+        self._pos = self._file.tell()
         return data
+
+    def _skip_damaged(self, reason: str) -> None:
+        """Give up the block at ``_pos``; the next read reopens the file after it."""
+        frames = self._config.block_frames
+        self._file.close()
+        self._reopen = True
+        self._pos += frames
+        if self._pos >= self._length:
+            if self._config.loop and self._length:
+                self._pos %= self._length
+            else:
+                self.finished = True
+        self._drop(frames, f"does not decode: {reason}")
+
+    def _drop(self, frames: int, reason: str) -> None:
+        self.damaged_blocks += 1
+        if not self._lost:  # once per damaged stretch; the node reports the frames it lost
+            log.warning("%s: skipping frames from %d on: %s", self.description,
+                        self._next_frame, reason)
+        self._lost += frames
+        self._next_frame += frames
 
     def close(self) -> None:
         file, self._file = self._file, None
+        self._reopen = False
         if file is not None:
             file.close()

@@ -13,7 +13,7 @@ class ProtocolError(PiperError):
 
 
 class FrameValueError(ProtocolError, ValueError):
-    """A frame field is outside what the wire format or the protocol allows."""
+    """A frame field, or an SLCAN line, is outside what the wire format or the protocol allows."""
 
 
 class UnknownFrameError(ProtocolError):

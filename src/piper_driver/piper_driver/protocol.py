@@ -139,7 +139,10 @@ def _pack(layout: struct.Struct, *values: int) -> bytes:
 def _convert(fn: Callable[[float], int], value: float, name: str) -> int:
     if not math.isfinite(value):
         raise FrameValueError(f"{name} must be finite, got {value!r}")
-    return fn(value)
+    try:
+        return fn(value)
+    except OverflowError:  # finite, but infinite once scaled to wire units
+        raise FrameValueError(f"{name} {value!r} is out of range for the wire format") from None
 
 
 class Frame:

@@ -2,12 +2,16 @@
 
 `open_source` picks the kind from the ``source`` string. Devices deliver at their own pace;
 files and folders are paced here at ``fps``, skipping frames when the reader falls behind (counted
-as drops) so that playback keeps real time.
+as drops) so that playback keeps real time. A frame that is no 8-bit gray, BGR or BGRA image (or
+an image file that does not decode) is rejected: counted in ``rejected``, logged the first time
+for each reason, and ``read`` returns None for it; reading goes on with the next frame.
 """
 
 from __future__ import annotations
 
 import abc
+import logging
+import math
 import time
 from pathlib import Path
 
@@ -18,7 +22,11 @@ from audio_vla_core.camera.config import CameraConfig
 from audio_vla_core.errors import AudioVlaError, ConfigError
 from audio_vla_core.resource import Resource
 
+log = logging.getLogger(__name__)
+
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
+_TO_RGB = {1: cv2.COLOR_GRAY2RGB, 3: cv2.COLOR_BGR2RGB, 4: cv2.COLOR_BGRA2RGB}  # by channels
+_MAX_INDEX = 2**31 - 1  # OpenCV takes a device index as a C int
 
 
 class CameraError(AudioVlaError):
@@ -29,7 +37,9 @@ class FrameSource(Resource):
     def __init__(self, config: CameraConfig) -> None:
         self.config = config
         self.dropped = 0
+        self.rejected = 0
         self.finished = False
+        self._reasons: set[str] = set()
 
     @abc.abstractmethod
     def read(self) -> np.ndarray | None:
@@ -39,11 +49,25 @@ class FrameSource(Resource):
     @abc.abstractmethod
     def description(self) -> str: ...
 
-    def _fit(self, bgr: np.ndarray) -> np.ndarray:
+    def _fit(self, frame: np.ndarray | None) -> np.ndarray | None:
+        """A decoded frame as configured-size RGB, or None (rejected) if it is not an image."""
+        if not isinstance(frame, np.ndarray) or frame.size == 0:
+            return self._reject("no image data")
+        if frame.dtype != np.uint8:
+            return self._reject(f"{frame.dtype} pixels, not 8-bit")
+        channels = frame.shape[2] if frame.ndim == 3 else 1
+        if frame.ndim not in (2, 3) or channels not in _TO_RGB:
+            return self._reject(f"shape {frame.shape}, not height x width x 1, 3 or 4 channels")
         c = self.config
-        if bgr.shape[:2] != (c.height, c.width):
-            bgr = cv2.resize(bgr, (c.width, c.height), interpolation=cv2.INTER_AREA)
-        return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+        if frame.shape[:2] != (c.height, c.width):
+            frame = cv2.resize(frame, (c.width, c.height), interpolation=cv2.INTER_AREA)
+        return cv2.cvtColor(frame, _TO_RGB[channels])
+
+    def _reject(self, reason: str) -> None:
+        self.rejected += 1
+        if reason not in self._reasons:  # the count is in the diagnostics; log each kind once
+            self._reasons.add(reason)
+            log.warning("%s: frame rejected: %s", self.description, reason)
 
 
 class _Paced(FrameSource):
@@ -82,8 +106,17 @@ class VideoFileSource(_Paced):
         self._capture = cv2.VideoCapture(str(self._path))
         if not self._capture.isOpened():
             raise ConfigError(f"cannot decode video file {self._path}")
-        self.rate = self.config.fps or self._capture.get(cv2.CAP_PROP_FPS) or 30.0
+        self.rate = self.config.fps or self._file_rate(self._capture)
         self._start_clock()
+
+    def _file_rate(self, capture: cv2.VideoCapture) -> float:
+        """The file's own frame rate; 30 fps if it names none (OpenCV gives 0, -1 or NaN)."""
+        rate = capture.get(cv2.CAP_PROP_FPS)
+        if math.isfinite(rate) and rate > 0:
+            return rate
+        log.warning("%s names no frame rate (%r): playing it at 30 fps; set the 'fps' "
+                    "parameter for another pace", self.description, rate)
+        return 30.0
 
     def read(self) -> np.ndarray | None:
         if self.finished or self._capture is None:
@@ -136,11 +169,11 @@ class ImageFolderSource(_Paced):
                 return None
             self._next %= len(self._files)
         path = self._files[self._next]
-        frame = cv2.imread(str(path), cv2.IMREAD_COLOR)
-        if frame is None:
-            raise CameraError(f"cannot decode image {path}")
         self._next += 1
         self._index += 1
+        frame = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        if frame is None:
+            return self._reject(f"cannot decode image {path.name}")
         return self._fit(frame)
 
     def close(self) -> None:
@@ -153,7 +186,7 @@ class DeviceSource(FrameSource):
     def __init__(self, config: CameraConfig) -> None:
         super().__init__(config)
         src = config.source
-        self._device: int | str = int(src) if src.isdigit() else src
+        self._device: int | str = _device_index(src) if _is_index(src) else src
         self._capture: cv2.VideoCapture | None = None
         self._last: float | None = None
         self.granted = ""
@@ -196,11 +229,22 @@ class DeviceSource(FrameSource):
             capture.release()
 
 
+def _is_index(source: str) -> bool:
+    return source.isascii() and source.isdigit()  # str.isdigit alone also takes "²" or "٣"
+
+
+def _device_index(source: str) -> int:
+    index = int(source) if len(source) <= 10 else _MAX_INDEX + 1
+    if index > _MAX_INDEX:
+        raise ConfigError(f"camera index {source[:20]} is out of range (0..{_MAX_INDEX})")
+    return index
+
+
 def open_source(config: CameraConfig) -> FrameSource:
     """The source kind ``config.source`` names, opened."""
     src = config.source
     path = Path(src)
-    if src.isdigit() or src.startswith("/dev/"):
+    if _is_index(src) or src.startswith("/dev/"):
         source: FrameSource = DeviceSource(config)
     elif path.is_dir():
         source = ImageFolderSource(config)

@@ -124,6 +124,7 @@ class CameraNode(Node):
             "rate_hz": f"{rate:.2f}",
             "frames": str(self._frames),
             "dropped": str(self._source.dropped),
+            "rejected": str(self._source.rejected),
             "read_timeouts": str(self._timeouts),
         }
         name = f"{self.get_fully_qualified_name()}: {self._source.description}"

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 import select
 import threading
 import time
@@ -22,6 +23,7 @@ import tty
 from collections import Counter, deque
 from pathlib import Path
 
+from piper_driver.errors import FrameValueError
 from piper_driver.sim.link import GARBAGE, RawFrame
 from piper_driver.stats import ThrottledLog
 
@@ -33,10 +35,20 @@ BITRATES = {b"S0": 10_000, b"S1": 20_000, b"S2": 50_000, b"S3": 100_000, b"S4": 
 VERSION = b"V1013"
 SERIAL = b"NPSIM"
 _MAX_PENDING = 64 * 1024  # bytes queued for a client that does not read before frames are dropped
+_MAX_LINE = 64  # no command is longer (an extended frame with 8 bytes is 26 characters)
+FRAME_COMMANDS = (b"t", b"T", b"r", b"R")
+# bytes patterns match ASCII only; int() alone would also take signs, spaces and underscores
+_HEX = re.compile(rb"[0-9A-Fa-f]+")
+_LENGTH = re.compile(rb"[0-8]")
+_BIT_TIMING = re.compile(rb"s[0-9A-Fa-f]{4}")  # sBTR0BTR1: custom bit timing
+_ACCEPTED_UNUSED = re.compile(rb"[Mm][0-9A-Fa-f]{8}|X[01]")  # acceptance code/mask, auto-poll
 
 
 def encode_frame(frame: RawFrame, timestamp_ms: int | None = None) -> bytes:
     """One frame as the line a device sends (CR-terminated)."""
+    if len(frame.data) > 8 or not 0 <= frame.can_id < (1 << (29 if frame.extended else 11)):
+        raise FrameValueError(f"SLCAN cannot carry id 0x{frame.can_id:X} with "
+                              f"{len(frame.data)} bytes (extended={frame.extended})")
     if frame.extended:
         head = f"{'R' if frame.remote else 'T'}{frame.can_id:08X}{len(frame.data)}"
     else:
@@ -47,29 +59,37 @@ def encode_frame(frame: RawFrame, timestamp_ms: int | None = None) -> bytes:
 
 
 def parse_frame(line: bytes) -> RawFrame:
-    """A ``t``/``T``/``r``/``R`` command (without CR) -> frame; ValueError if malformed."""
+    """A ``t``/``T``/``r``/``R`` command (without CR) -> frame; FrameValueError if malformed.
+
+    Strictly Lawicel: 3 (standard) or 8 (extended) hex id digits, one length digit 0-8, then
+    exactly two hex digits per data byte (none for a remote frame) and nothing else; a host's
+    command never carries a timestamp.
+    """
     kind = line[:1]
-    extended = kind in (b"T", b"R")
-    remote = kind in (b"r", b"R")
-    if kind not in (b"t", b"T", b"r", b"R"):
-        raise ValueError(f"not a frame command: {line[:12]!r}")
-    id_len = 8 if extended else 3
-    if len(line) < 2 + id_len:
-        raise ValueError(f"truncated frame command {line!r}")
-    try:
-        can_id = int(line[1:1 + id_len], 16)
-        length = int(line[1 + id_len:2 + id_len])
-    except ValueError:
-        raise ValueError(f"bad id or length in {line[:12]!r}") from None
-    if length > 8 or can_id >= (1 << (29 if extended else 11)):
-        raise ValueError(f"id or length out of range in {line[:12]!r}")
-    body = line[2 + id_len:]
+    if kind not in FRAME_COMMANDS:
+        raise FrameValueError(f"not a frame command: {line[:24]!r}")
+    extended, remote = kind in b"TR", kind in b"rR"
+    digits = 8 if extended else 3
+    if len(line) < 2 + digits:
+        raise FrameValueError(f"truncated frame command {line!r}")
+    ident, length, body = line[1:1 + digits], line[1 + digits:2 + digits], line[2 + digits:]
+    shown = repr(line[:24])
+    if not _HEX.fullmatch(ident):
+        raise FrameValueError(f"bad id {ident!r} (want {digits} hex digits) in {shown}")
+    if not _LENGTH.fullmatch(length):
+        raise FrameValueError(f"bad length {length!r} (want a digit 0-8) in {shown}")
+    if body and not _HEX.fullmatch(body):
+        raise FrameValueError(f"bad data (not hex digits) in {shown}")
+    can_id, dlc = int(ident, 16), int(length)
+    if can_id >= (1 << (29 if extended else 11)):
+        raise FrameValueError(f"id 0x{can_id:X} out of range for a {'29' if extended else '11'}"
+                              f"-bit frame in {shown}")
     if remote:
         if body:
-            raise ValueError("remote frame with data")
-        return RawFrame(can_id, bytes(length), extended, remote)
-    if len(body) != 2 * length:
-        raise ValueError(f"{length} data bytes announced, {len(body) / 2:g} given")
+            raise FrameValueError(f"remote frame with data in {shown}")
+        return RawFrame(can_id, bytes(dlc), extended, remote)
+    if len(body) != 2 * dlc:
+        raise FrameValueError(f"{dlc} data bytes announced, {len(body) / 2:g} given in {shown}")
     return RawFrame(can_id, bytes.fromhex(body.decode("ascii")), extended)
 
 
@@ -184,15 +204,18 @@ class SlcanServer:
             line = bytes(self._rx[:end])
             del self._rx[:end + 1]
             self._command(line)
+        if len(self._rx) > _MAX_LINE:  # a client sending without CR must not fill memory
+            self._refuse("overlong", bytes(self._rx), f"no CR within {_MAX_LINE} bytes")
+            self._rx.clear()
 
     def _command(self, line: bytes) -> None:
         kind = line[:1]
-        if kind in (b"t", b"T", b"r", b"R"):
+        if kind in FRAME_COMMANDS:
             if not self.channel_open:
                 return self._refuse("frame_while_closed", line)
             try:
                 frame = parse_frame(line)
-            except ValueError as e:
+            except FrameValueError as e:
                 return self._refuse("bad_frame", line, str(e))
             self._frames.append(frame)
             self._write(b"Z\r" if frame.extended else b"z\r")
@@ -215,7 +238,7 @@ class SlcanServer:
         if line == b"C":
             self.channel_open = False
             return CR
-        if line in BITRATES or (line[:1] == b"s" and len(line) == 5):
+        if line in BITRATES or _BIT_TIMING.fullmatch(line):
             if self.channel_open:
                 return None
             self.bitrate = BITRATES.get(line)
@@ -223,7 +246,7 @@ class SlcanServer:
         if line in (b"Z0", b"Z1"):
             self.timestamps = line == b"Z1"
             return CR
-        if line[:1] in (b"M", b"m") or line[:1] == b"X":
+        if _ACCEPTED_UNUSED.fullmatch(line):
             return CR
         replies = {b"V": VERSION + CR, b"v": b"vPS01" + CR, b"N": SERIAL + CR, b"F": b"F00" + CR}
         return replies.get(line)
