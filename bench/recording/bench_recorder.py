@@ -33,7 +33,7 @@ JOINTS = "/piper/joint_states"
 TOPICS = (*IMAGES, AUDIO, JOINTS)
 RECORDERS = {  # name -> recorder_node parameters (None: the naive recorder)
     "recorder_node": ["receive_thread:=true"],
-    "recorder_node (chunk CRCs)": ["receive_thread:=true", "chunk_crc:=true"],
+    "recorder_node (no chunk CRCs)": ["receive_thread:=true", "chunk_crc:=false"],
     "recorder_node (executor)": ["receive_thread:=false"],
     "naive": None,
 }

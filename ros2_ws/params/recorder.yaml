@@ -13,7 +13,7 @@ recorder:
     chunk_size: 4194304         # bytes per MCAP chunk before it is compressed and written
     flush_period: 1.0           # s; at most this much is lost if the recorder is killed
     split_duration: 300.0       # s; a new .mcap file after this long (0: one file), so memory stays flat
-    chunk_crc: false            # CRC32 per chunk: about a fifth more CPU (off, as ros2 bag's zstd_fast)
+    chunk_crc: true             # CRC32 per chunk, by which bag check/recover and the dataset find damage
     min_free_gb: 1.0            # refuse to start below this; stop the episode if it gets there
     queue_limit_mb: 320         # messages waiting for the disk beyond this are dropped (counted)
     diagnostics_period: 1.0

@@ -136,7 +136,7 @@ def test_report_writes_markdown_csv_and_chart(tmp_path) -> None:
     assert done.stdout.splitlines()[-1] == (
         f"2 episode(s) from 3 bag(s), 1 skipped; wrote {tmp_path}/out/eval.md, "
         f"{tmp_path}/out/eval.csv, {tmp_path}/out/eval.png")
-    assert f"skipped: {bags}/c: unreadable metadata.yaml" in done.stderr
+    assert f"skipped: {bags}/c/metadata.yaml is not YAML" in done.stderr
     assert "operator's verdict differs from the score's: ep-b" in done.stderr
     assert (tmp_path / "out" / "eval.md").read_text() in done.stdout
     assert (tmp_path / "out" / "eval.csv").read_text().count("\n") == 3

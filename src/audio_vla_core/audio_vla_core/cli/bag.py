@@ -15,9 +15,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     verbs = p.add_subparsers(dest="verb", metavar="VERB", required=True)
     info = verbs.add_parser("info", help="topics, counts, rates, duration, episode metadata")
     check = verbs.add_parser(
-        "check", help="read every message: gaps, drops, coverage (exit 1 if any)"
+        "check", help="read every message: damaged chunks, gaps, drops, coverage (exit 1 if any)"
     )
-    recover = verbs.add_parser("recover", help="re-index a bag whose recorder died")
+    recover = verbs.add_parser(
+        "recover", help="make a bag readable: re-index it, keep every intact chunk (exit 1 if "
+        "damaged chunks were lost)")
     for verb, func in ((info, run_info), (check, run_check), (recover, run_recover)):
         verb.add_argument("bag", type=Path, help="bag folder (metadata.yaml and its .mcap files)")
         verb.set_defaults(func=func)
@@ -80,13 +82,17 @@ def run_check(args: argparse.Namespace) -> int:
 
 
 def run_recover(args: argparse.Namespace) -> int:
+    """Exit 0 when nothing was lost, 1 when damaged chunks had to be left out."""
     from audio_vla_core.recording.recover import recover
 
     result = recover(args.bag)
     if result.complete:
         print(f"{result.folder}: was complete; metadata.yaml rewritten, "
               f"{result.messages} messages")
-    else:
-        print(f"{result.folder}: recovered to its last complete chunk, {result.messages} "
-              f"messages; re-indexed {', '.join(result.rewritten)} (original kept as *.mcap.orig)")
-    return 0
+        return 0
+    print(f"{result.folder}: recovered {result.messages} messages; rewrote "
+          f"{', '.join(result.rewritten)} from their intact chunks (originals kept as "
+          f"*.mcap.orig)")
+    if result.lost:
+        print("found:\n" + "\n".join(f"  {line}" for line in result.lost))
+    return 1 if result.lost_chunks else 0

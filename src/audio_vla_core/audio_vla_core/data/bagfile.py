@@ -11,6 +11,7 @@ is not copied until it is decoded.
 
 from __future__ import annotations
 
+import logging
 import os
 import struct
 from collections import OrderedDict
@@ -18,18 +19,21 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import BinaryIO, NamedTuple
 
-from mcap.data_stream import ReadDataStream
-from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.reader import make_reader
-from mcap.records import Chunk, ChunkIndex
-from mcap.stream_reader import get_chunk_data_stream
+from mcap.records import ChunkIndex
 
 from audio_vla_core.data.errors import DatasetError
+from audio_vla_core.recording.chunks import ChunkDamage, decode_chunk, read_chunk_at
 
-CHUNK_PREFIX = 1 + 8  # opcode and record length before a chunk's fields
+log = logging.getLogger(__name__)
+
 _RECORD = struct.Struct("<BQ")  # opcode, length of the record's fields
 _MESSAGE = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+
+
+class DamagedChunk(DatasetError):
+    """A chunk that does not decompress, fails its CRC or holds records that do not add up."""
 
 
 class Locator(NamedTuple):
@@ -58,6 +62,7 @@ class BagFile:
         self.cache_chunks = cache_chunks
         self.chunks_decoded = 0
         self.bytes_read = 0
+        self.damaged: list[str] = []  # chunks left out by scan(), one line each
         self._files: list[BinaryIO] = []
         self._pid = -1
         self._cache: OrderedDict[int, memoryview] = OrderedDict()
@@ -86,7 +91,7 @@ class BagFile:
         except OSError as e:
             self.close()
             raise DatasetError(f"cannot read {path}: {e.strerror or e}") from e
-        except (McapError, struct.error) as e:
+        except Exception as e:  # a damaged footer or summary, in whatever way it fails
             self.close()
             raise DatasetError(f"{path} has no readable index; {recover}") from e
         if summary is None or not summary.chunk_indexes:
@@ -125,12 +130,13 @@ class BagFile:
             return data
         file, index = self._chunks[number]
         try:
-            stream = self._files[file]
-            stream.seek(index.chunk_start_offset + CHUNK_PREFIX)
-            chunk, length = get_chunk_data_stream(Chunk.read(ReadDataStream(stream)))
-            data = memoryview(chunk.read(length))
-        except (OSError, McapError, ValueError) as e:
-            raise DatasetError(f"{self.paths[file]}: chunk {number} is unreadable: {e}") from e
+            data = memoryview(decode_chunk(read_chunk_at(self._files[file], index)))
+        except OSError as e:
+            raise DatasetError(f"{self.paths[file]}: cannot read chunk {number}: "
+                               f"{e.strerror or e}") from e
+        except ChunkDamage as e:
+            raise DamagedChunk(f"{self.paths[file]}: chunk {number} (byte "
+                               f"{index.chunk_start_offset}) is damaged: {e}") from None
         self.chunks_decoded += 1
         self.bytes_read += index.chunk_length
         self._cache[number] = data
@@ -139,19 +145,33 @@ class BagFile:
         return data
 
     def scan(self) -> Iterator[RawMessage]:
-        """Every message once, chunk by chunk in file order (for building an index)."""
+        """Every message of the intact chunks once, chunk by chunk in file order (for building
+        an index). A damaged chunk is skipped with one warning and listed in ``damaged``."""
         for number, (file, _) in enumerate(self._chunks):
-            data = self._chunk(number)
-            topics = self._topics[file]
-            offset = 0
-            while offset < len(data):
-                opcode, length = _RECORD.unpack_from(data, offset)
-                if opcode == Opcode.MESSAGE:
-                    channel = _MESSAGE.unpack_from(data, offset + _RECORD.size)[0]
-                    payload = data[offset + _RECORD.size + _MESSAGE.size :
-                                   offset + _RECORD.size + length]
-                    yield RawMessage(topics[channel], Locator(number, offset), payload)
-                offset += _RECORD.size + length
+            try:
+                messages = self._messages(number, self._topics[file])
+            except DamagedChunk as e:
+                log.warning("%s; its messages are left out", e)
+                self.damaged.append(str(e))
+                continue
+            yield from messages
+
+    def _messages(self, number: int, topics: dict[int, str]) -> list[RawMessage]:
+        data = self._chunk(number)
+        messages = []
+        offset = 0
+        while offset < len(data):
+            opcode, length = _RECORD.unpack_from(data, offset)
+            if opcode == Opcode.MESSAGE:
+                channel = _MESSAGE.unpack_from(data, offset + _RECORD.size)[0]
+                if channel not in topics:
+                    raise DamagedChunk(f"{self.folder}: chunk {number} holds a message of "
+                                       f"channel {channel}, which the file never declares")
+                payload = data[offset + _RECORD.size + _MESSAGE.size :
+                               offset + _RECORD.size + length]
+                messages.append(RawMessage(topics[channel], Locator(number, offset), payload))
+            offset += _RECORD.size + length
+        return messages
 
     def read(self, locator: Locator) -> memoryview:
         """The serialized message at ``locator`` (decompressing at most its chunk)."""

@@ -77,6 +77,7 @@ class EpisodeIndex:
     audio_rows: np.ndarray
     proprio: np.ndarray  # float32 [steps, D]
     actions: np.ndarray  # float32 [steps, D]
+    damaged_chunks: tuple[str, ...] = ()  # left out of the scan, one line each
 
     @property
     def steps(self) -> int:
@@ -172,7 +173,11 @@ class _Collector:
 
 
 def _episode_keys(folder: Path) -> dict[str, str]:
-    return {str(k): str(v) for k, v in (read_metadata(folder).get("custom_data") or {}).items()}
+    try:
+        meta = read_metadata(folder)
+    except BagError as e:
+        raise DatasetError(str(e)) from None
+    return {str(k): str(v) for k, v in (meta.get("custom_data") or {}).items()}
 
 
 def episode_files(folder: Path) -> tuple[Path, ...]:
@@ -194,6 +199,7 @@ def build_index(folder: Path, spec: DatasetSpec) -> EpisodeIndex:
         collect.check_types()
         for message in bag.scan():
             collect.add(message.topic, message.locator, message.data)
+        damaged = tuple(bag.damaged)
     cameras = {c: collect.stream(spec.topic_of(c)) for c in spec.cameras}
     audio = collect.audio_stream()
     proprio_t, proprio = collect.joints(spec.proprio_topic)
@@ -225,4 +231,5 @@ def build_index(folder: Path, spec: DatasetSpec) -> EpisodeIndex:
         audio_rows=latest_at_or_before(audio.stamps, times),
         proprio=proprio[latest_at_or_before(proprio_t, times)],
         actions=leader[latest_at_or_before(leader_t, times)],
+        damaged_chunks=damaged,
     )

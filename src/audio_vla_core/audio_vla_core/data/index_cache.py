@@ -11,8 +11,10 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import logging
 import os
 import tempfile
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +29,10 @@ from audio_vla_core.data.index import (
 from audio_vla_core.data.spec import DatasetSpec
 from audio_vla_core.recording.metadata import METADATA_FILE
 
-FORMAT = 3  # 2: joint states with a NaN position are left out; 3: split bags (several files)
+# 2: joint states with a NaN position are left out; 3: split bags (several files); 4: damaged
+# chunks left out and listed
+FORMAT = 4
+log = logging.getLogger(__name__)
 _SCALARS = ("episode_id", "task", "instruction", "success", "start_ns", "step_ns")
 
 
@@ -51,7 +56,7 @@ def _arrays(index: EpisodeIndex) -> dict[str, np.ndarray]:
         arrays[f"frame_rows/{camera}"] = index.frame_rows[camera]
     meta = {k: getattr(index, k) for k in _SCALARS}
     meta.update(folder=str(index.folder), files=[str(f) for f in index.files],
-                cameras=list(index.cameras))
+                cameras=list(index.cameras), damaged_chunks=list(index.damaged_chunks))
     arrays["meta"] = np.array(json.dumps(meta))
     return arrays
 
@@ -62,6 +67,7 @@ def _index(arrays: dict[str, np.ndarray]) -> EpisodeIndex:
     return EpisodeIndex(
         folder=Path(meta.pop("folder")),
         files=tuple(Path(f) for f in meta.pop("files")),
+        damaged_chunks=tuple(meta.pop("damaged_chunks")),
         cameras={c: Stream(arrays[f"cameras/{c}/stamps"], arrays[f"cameras/{c}/locators"])
                  for c in cameras},
         audio=AudioStream(**{f.name: arrays[f"audio/{f.name}"]
@@ -81,8 +87,12 @@ def cached_index(folder: Path, spec: DatasetSpec, cache: Path | None) -> Episode
         return build_index(folder, spec)
     path = cache / entry_name(folder, spec)
     if path.is_file():
-        with np.load(path, allow_pickle=False) as data:
-            return _index({k: data[k] for k in data.files})
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                return _index({k: data[k] for k in data.files})
+        except (OSError, ValueError, KeyError, TypeError, zipfile.BadZipFile) as e:
+            log.warning("index cache entry %s is unreadable (%s); scanning the bag again",
+                        path, e)
     index = build_index(folder, spec)
     cache.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=cache, suffix=".npz.tmp")

@@ -60,8 +60,9 @@ class RecorderConfig:
     # A new MCAP file every this many seconds (0: one file), so memory stays flat however long
     # the episode (the writer holds each file's chunk index until the file ends).
     split_duration: float = 300.0
-    # Chunk CRCs cost a fifth of the recorder's CPU; off as in ros2 bag's zstd_fast preset.
-    chunk_crc: bool = False
+    # CRC32 of every chunk, as MCAP's own writer stores by default: `bag check`, `bag recover`
+    # and the dataset find a damaged chunk by it (about 2 % of a core at 56 MB/s).
+    chunk_crc: bool = True
     # The episode is refused below this, and stopped if the disk gets this full while recording.
     min_free_gb: float = 1.0
     # Messages waiting for the disk beyond this many MB are dropped, counted and logged. 320 MB
@@ -89,8 +90,9 @@ class RecorderConfig:
         self.writer_options()  # validates
 
     def writer_options(self) -> WriterOptions:
-        return WriterOptions(self.compression, self.chunk_size, self.flush_period,
-                             self.chunk_crc, self.split_duration)
+        return WriterOptions(compression=self.compression, chunk_size=self.chunk_size,
+                             flush_period_s=self.flush_period, chunk_crcs=self.chunk_crc,
+                             split_duration_s=self.split_duration)
 
 
 class _NewTopic(NamedTuple):

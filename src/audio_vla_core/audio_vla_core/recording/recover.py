@@ -1,23 +1,24 @@
-"""Re-indexing a bag whose recorder died: keep every complete chunk, rebuild summary and
-metadata.yaml. A split bag's finished files are read through their index and kept as they
-are; a file without one (the last, being written when the recorder died) is rewritten from
-its complete records, and its original is kept beside it as ``*.mcap.orig``."""
+"""Making a bag readable again: a recorder that died, or files that were damaged later.
+
+Every file is walked chunk by chunk (:mod:`.chunks`). A file that is whole (its summary, every
+chunk and CRC intact) is kept as it is. Any other file is written anew from its intact chunks'
+messages with a fresh index, its original kept beside it as ``*.mcap.orig``; what could not be
+kept (damaged chunks, a cut-off tail) is reported. metadata.yaml is written for all files.
+"""
 
 from __future__ import annotations
 
-import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
-from mcap.exceptions import McapError
-from mcap.reader import make_reader
-from mcap.records import Channel, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
+from mcap.records import Message
 from mcap.writer import Writer
 
+from audio_vla_core.recording.chunks import FileWalk, walk_chunks
 from audio_vla_core.recording.errors import BagError
 from audio_vla_core.recording.files import bag_files
+from audio_vla_core.recording.inspect import damage_lines
 from audio_vla_core.recording.metadata import BagSummary, FileRecord, TopicRecord
 from audio_vla_core.recording.writer import COMPRESSION, EPISODE_RECORD, LIBRARY, START_RECORD
 
@@ -27,123 +28,147 @@ class RecoveryResult:
     folder: Path
     messages: int
     summary: BagSummary
-    rewritten: tuple[str, ...] = ()  # files re-indexed (originals kept as *.mcap.orig)
+    rewritten: tuple[str, ...] = ()  # files written anew (originals kept as *.mcap.orig)
+    lost: tuple[str, ...] = ()  # one line per damaged chunk or damaged stretch of a file
+    lost_chunks: int = 0
 
     @property
     def complete(self) -> bool:
-        """Every file already had its index: nothing was lost."""
+        """Every file was whole: nothing was rewritten or lost."""
         return not self.rewritten
 
 
 @dataclass
 class _Part:
-    """What one file holds: its span and count, topics, schemas and metadata records."""
+    """What one file holds: its span and count, topics, metadata records, and its walk."""
 
     file: FileRecord
-    complete: bool
+    walk: FileWalk
     topics: dict[str, tuple[str, str]] = field(default_factory=dict)  # topic -> (type, qos)
     counts: dict[str, int] = field(default_factory=dict)
-    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    unknown_channel: int = 0  # messages whose channel record was lost with a damaged chunk
+
+    @property
+    def metadata(self) -> dict[str, dict[str, str]]:
+        return self.walk.metadata
 
 
 def recover(folder: Path, compression: str = "zstd") -> RecoveryResult:
     files = bag_files(folder)
     folder = files[0].parent
-    parts = [_indexed(path) or _rewrite(path, compression) for path in files]
+    parts = []
+    for path in files:
+        part = _survey(path)
+        if not part.walk.intact:
+            part = _rewrite(path, part, compression)
+        parts.append(part)
     topics: dict[str, TopicRecord] = {}
     custom: dict[str, str] = {}
     for part in parts:
         for name, (type_name, qos) in part.topics.items():
             record = topics.setdefault(
-                name, TopicRecord(name, type_name, yaml.safe_load(qos) or [], _hash(type_name)))
+                name, TopicRecord(name, type_name, _qos(qos), _hash(type_name)))
             record.count += part.counts.get(name, 0)
         custom.update(part.metadata.get(START_RECORD, {}))
     custom.update(parts[-1].metadata.get(EPISODE_RECORD, {}))
-    rewritten = tuple(p.file.path for p in parts if not p.complete)
+    counted = [p.file for p in parts if p.file.count]
+    start = min((f.start_ns for f in counted), default=0)
+    rewritten = tuple(p.file.path for p in parts if not p.walk.intact)
+    lost = [line for p in parts if not p.walk.intact for line in damage_lines(p.walk, start)]
+    lost += [f"{p.file.path}: {p.unknown_channel} messages of channels whose definition was "
+             f"lost" for p in parts if p.unknown_channel]
+    lost_chunks = sum(len(p.walk.damaged) for p in parts)
     if rewritten:
         custom["audio_vla.recovered"] = "true"
-    counted = [p.file for p in parts if p.file.count]
+    if lost_chunks:
+        custom["audio_vla.lost_chunks"] = str(lost_chunks)
     summary = BagSummary(
         [p.file for p in parts], list(topics.values()),
-        min((f.start_ns for f in counted), default=0), max((f.end_ns for f in counted), default=0),
-        custom, compression)
+        start, max((f.end_ns for f in counted), default=0), custom, compression)
     summary.write(folder)
-    return RecoveryResult(folder, summary.message_count, summary, rewritten)
+    return RecoveryResult(folder, summary.message_count, summary, rewritten, tuple(lost),
+                          lost_chunks)
 
 
-def _indexed(path: Path) -> _Part | None:
-    """A finished file, from its summary (None if it has none: it must be rewritten)."""
-    try:
-        with path.open("rb") as f:
-            reader = make_reader(f)
-            summary = reader.get_summary()
-            if summary is None or summary.statistics is None:
-                return None
-            metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-    except (McapError, EOFError, ValueError, KeyError, OSError, struct.error):
-        return None
-    stats = summary.statistics
-    part = _Part(FileRecord(path.name, stats.message_start_time, stats.message_end_time,
-                            stats.message_count), True, metadata=metadata)
-    for cid, channel in summary.channels.items():
-        part.topics[channel.topic] = (summary.schemas[channel.schema_id].name,
-                                      channel.metadata.get("offered_qos_profiles", "[]"))
-        part.counts[channel.topic] = stats.channel_message_counts.get(cid, 0)
+def _survey(path: Path) -> _Part:
+    """Walk ``path`` once: its intact chunks' messages counted, its damage found."""
+    part = _Part(FileRecord(path.name), FileWalk(path))
+    for chunk in _walk(part.walk):
+        for record in chunk.records:
+            if isinstance(record, Message):
+                _count(part, record)
     return part
 
 
-def _rewrite(source: Path, compression: str) -> _Part:
-    """Copy every complete record of ``source`` into a new indexed file in its place."""
-    schemas: dict[int, Schema] = {}
-    channels: dict[int, Channel] = {}
-    part = _Part(FileRecord(source.name), False)
+def _rewrite(source: Path, surveyed: _Part, compression: str) -> _Part:
+    """Write every intact chunk's messages of ``source`` into a new indexed file in its place
+    (schemas, channels and metadata records as the survey found them)."""
+    found = surveyed.walk
+    part = _Part(FileRecord(source.name), FileWalk(source))
     target = source.with_suffix(".mcap.recovering")
-    with source.open("rb") as f_in, target.open("wb") as f_out:
-        writer = Writer(f_out, compression=COMPRESSION[compression])
+    with target.open("wb") as f_out:
+        writer = Writer(f_out, compression=COMPRESSION[compression], enable_crcs=True)
         writer.start(profile="ros2", library=LIBRARY)
-        written_schemas: dict[int, int] = {}
-        written_channels: dict[int, int] = {}
-        try:
-            for record in StreamReader(f_in, emit_chunks=False).records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                    written_schemas[record.id] = writer.register_schema(
-                        record.name, record.encoding, record.data
-                    )
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                    written_channels[record.id] = writer.register_channel(
-                        record.topic,
-                        record.message_encoding,
-                        written_schemas[record.schema_id],
-                        record.metadata,
-                    )
-                    part.topics[record.topic] = (
-                        schemas[record.schema_id].name,
-                        record.metadata.get("offered_qos_profiles", "[]"))
-                elif isinstance(record, Message):
-                    writer.add_message(
-                        written_channels[record.channel_id],
-                        record.log_time,
-                        record.data,
-                        record.publish_time,
-                        record.sequence,
-                    )
-                    topic = channels[record.channel_id].topic
-                    part.counts[topic] = part.counts.get(topic, 0) + 1
-                    part.file.add(record.log_time)
-                elif isinstance(record, Metadata):
-                    writer.add_metadata(record.name, record.metadata)
-                    part.metadata[record.name] = dict(record.metadata)
-        except (McapError, EOFError, ValueError, KeyError, struct.error):
-            pass  # the end of the last complete record: everything before it is kept
+        schema_ids = {sid: writer.register_schema(s.name, s.encoding, s.data)
+                      for sid, s in found.schemas.items()}
+        channel_ids = {
+            cid: writer.register_channel(c.topic, c.message_encoding, schema_ids[c.schema_id],
+                                         c.metadata)
+            for cid, c in found.channels.items() if c.schema_id in schema_ids
+        }
+        for name, values in found.metadata.items():
+            writer.add_metadata(name, values)
+        for chunk in _walk(part.walk):
+            for record in chunk.records:
+                if not isinstance(record, Message):
+                    continue
+                if record.channel_id in channel_ids:
+                    writer.add_message(channel_ids[record.channel_id], record.log_time,
+                                       record.data, record.publish_time, record.sequence)
+                _count(part, record, channels=found)
         writer.finish()
-    if not schemas and not part.file.count:
+    if not found.schemas and not part.file.count:
         target.unlink()
         raise BagError(f"{source} holds no readable MCAP records")
-    source.replace(source.with_suffix(".mcap.orig"))
+    source.replace(_free(source.with_suffix(".mcap.orig")))
     target.replace(source)
+    part.walk.metadata.update(found.metadata)
     return part
+
+
+def _walk(walk: FileWalk):
+    try:
+        yield from walk_chunks(walk)
+    except OSError as e:
+        raise BagError(f"cannot read {walk.path}: {e.strerror or e}") from None
+
+
+def _count(part: _Part, message: Message, channels: FileWalk | None = None) -> None:
+    known = channels or part.walk
+    channel = known.channels.get(message.channel_id)
+    if channel is None or channel.schema_id not in known.schemas:
+        part.unknown_channel += 1
+        return
+    part.topics.setdefault(channel.topic, (known.schemas[channel.schema_id].name,
+                                           channel.metadata.get("offered_qos_profiles", "[]")))
+    part.counts[channel.topic] = part.counts.get(channel.topic, 0) + 1
+    part.file.add(message.log_time)
+
+
+def _free(path: Path) -> Path:
+    """``path``, or ``path.N`` for the first N not taken: an earlier original is never lost."""
+    candidate, n = path, 1
+    while candidate.exists():
+        candidate, n = path.with_name(f"{path.name}.{n}"), n + 1
+    return candidate
+
+
+def _qos(text: str) -> list:
+    try:
+        profiles = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return []
+    return profiles if isinstance(profiles, list) else []
 
 
 def _hash(type_name: str) -> str:

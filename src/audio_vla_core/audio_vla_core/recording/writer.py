@@ -42,9 +42,8 @@ class WriterOptions:
     compression: str = "zstd"
     chunk_size: int = 4 * 2**20
     flush_period_s: float = 1.0
-    # CRC32 of each chunk's uncompressed data (and of the summary), checked by readers. It
-    # reads every byte once more: about a fifth of a live recorder's CPU at 56 MB/s, which is
-    # why ros2 bag's zstd_fast preset leaves it out too.
+    # CRC32 of each chunk's uncompressed data (and of the data section and the summary), by
+    # which readers tell a damaged chunk from an intact one.
     chunk_crcs: bool = True
     split_duration_s: float = 300.0  # a new file after this much log time; 0: one file
 

@@ -42,8 +42,13 @@ def topics(folder: Path) -> list[BagTopic]:
     """Every topic of the bag (of any of its files), once."""
     found: dict[str, BagTopic] = {}
     for path in bag_files(folder):
-        with path.open("rb") as f:
-            summary = make_reader(f).get_summary()
+        try:
+            with path.open("rb") as f:
+                summary = make_reader(f).get_summary()
+        except OSError as e:
+            raise BagError(f"cannot read {path}: {e.strerror or e}") from None
+        except Exception:  # a damaged footer or summary, however it fails
+            summary = None
         if summary is None:
             raise BagError(f"{path} has no index; run `audio-vla bag recover {folder}`")
         for channel in summary.channels.values():
@@ -60,10 +65,17 @@ def topics(folder: Path) -> list[BagTopic]:
 def messages(folder: Path, selected: Sequence[str] | None = None) -> Iterator[Recorded]:
     for path in bag_files(folder):  # split files follow each other in time
         with path.open("rb") as f:
-            reader = make_reader(f)
-            for _, channel, message in reader.iter_messages(topics=selected,
-                                                            log_time_order=True):
-                yield Recorded(channel.topic, message.log_time, message.data)
+            reader = make_reader(f, validate_crcs=True)
+            try:
+                for _, channel, message in reader.iter_messages(topics=selected,
+                                                                log_time_order=True):
+                    yield Recorded(channel.topic, message.log_time, message.data)
+            except OSError as e:
+                raise BagError(f"cannot read {path}: {e.strerror or e}") from None
+            except Exception as e:  # a damaged chunk (zstd, CRC, record framing, ...)
+                raise BagError(f"{path} is damaged ({type(e).__name__}: {e}); "
+                               f"`audio-vla bag recover {folder}` keeps its intact "
+                               f"chunks") from None
 
 
 def play(

@@ -86,13 +86,13 @@ def typestore() -> Any:
 
 def custom_data(bag: Path) -> dict[str, str]:
     """``custom_data`` of the bag's metadata.yaml (rosbag2 metadata version 6 and later)."""
-    import yaml
+    from audio_vla_core.recording.errors import BagError as UnreadableBag
+    from audio_vla_core.recording.inspect import read_metadata
 
     try:
-        info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    except (OSError, yaml.YAMLError, TypeError, KeyError) as e:
-        raise BagError(f"{bag}: unreadable metadata.yaml: {e}") from e
-    custom = info.get("custom_data") if isinstance(info, dict) else None
+        custom = read_metadata(bag).get("custom_data")
+    except UnreadableBag as e:
+        raise BagError(str(e)) from None
     return {str(k): str(v) for k, v in (custom or {}).items()}
 
 
@@ -147,8 +147,13 @@ def read_episode(bag: Path, defaults: Mapping[str, str] | None = None) -> Episod
     try:
         with AnyReader([bag], default_typestore=typestore()) as reader:
             score = _final_score(reader, bag, custom)
-    except (AnyReaderError, ReaderError, OSError, ValueError, KeyError) as e:
+    except BagError:
+        raise
+    except (AnyReaderError, ReaderError, OSError) as e:
         raise BagError(f"{bag}: unreadable bag: {e}") from e
+    except Exception as e:  # rosbags on damaged bytes (zstd, struct, type errors, ...)
+        raise BagError(f"{bag}: unreadable bag ({type(e).__name__}: {e}); "
+                       f"run `audio-vla bag check {bag}`") from e
     task = custom.get(TASK_KEY, "").strip().upper() or score.task.upper()
     if score.task and score.task.upper() != task:
         raise BagError(f"{bag}: metadata task {task!r} but {SCORE_TOPIC} scored {score.task!r}")

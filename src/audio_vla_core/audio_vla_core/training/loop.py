@@ -62,6 +62,7 @@ class TrainResult:
     samples: int
     loss: float | None = None
     val_l1: list[tuple[int, float]] = field(default_factory=list)
+    damaged_chunks: int = 0  # left out of the episodes' scans (each logged once)
 
     @property
     def steps_per_s(self) -> float:
@@ -203,8 +204,11 @@ class Trainer:
             self.out.mkdir(parents=True, exist_ok=True)
             save_config(config, self.out / CONFIG_FILE)
             self._trim_log()
-        result = TrainResult(self.first_step, self.step, 0.0, None, len(self.train_episodes),
-                             len(self.val_episodes), len(self.train_data))
+        result = TrainResult(
+            self.first_step, self.step, 0.0, None, len(self.train_episodes),
+            len(self.val_episodes), len(self.train_data),
+            damaged_chunks=sum(len(e.damaged_chunks)
+                               for e in (*self.train_episodes, *self.val_episodes)))
         if self.step == 0 and config.val_every:
             self._record_val(result)
         self.model.train()
