@@ -10,6 +10,7 @@ from collections.abc import Callable, Iterator
 import pytest
 import serial
 
+from audio_vla_core.cli.main import main
 from audio_vla_core.tcr.scale import (
     LineSplitter,
     ScaleConfig,
@@ -121,6 +122,29 @@ def test_noise_on_the_line_is_counted_not_parsed(pty_scale, read) -> None:
     assert reasons["malformed"] >= 5 and r.reader.counters.rejected == sum(reasons.values())
 
 
+def test_a_rejected_line_is_counted_and_logged_and_reading_goes_on(pty_scale, read,
+                                                                   caplog) -> None:
+    """Whitespace after the sign once raised ValueError out of the parser, which ended the
+    reader's thread; now such a line is one counted rejection and the next line is read."""
+    rejected = ["ST,GS,+\t5.00 g", "ST,GS,-\x0b0.25 kg"]
+    script = iter(["ST,GS,+  1.00 g", *rejected])  # the first line after an open is dropped
+    started = threading.Event()
+    scale = pty_scale(lambda n: next(script, "ST,GS,+  7.25 g") if started.is_set() else None,
+                      rate_hz=50)
+    r = read(str(scale.path))
+    wait_for(lambda: r.reader.state == "reading", 5, "the port to be open")
+    started.set()
+    wait_for(lambda: len(r.samples) >= 3, 5, "readings after the rejected lines")
+    c = r.reader.counters
+    assert (c.rejected, dict(c.reasons)) == (2, {"malformed": 2})
+    assert c.last_rejection == f"{rejected[1]!r}: malformed"
+    assert {(s.grams, s.stable) for s in r.samples} == {(7.25, True)}
+    assert r.thread.is_alive()
+    (warning,) = [rec.getMessage() for rec in caplog.records if rec.levelname == "WARNING"]
+    assert warning.startswith(f"rejected 1 line(s) from {scale.path}, last {rejected[0]!r}: "
+                              "malformed (format status)")
+
+
 def test_tare_zeroes_on_the_settled_weight(pty_scale, read) -> None:
     weight = {"line": "ST,GS,+ 100.00 g"}
     scale = pty_scale(lambda n: weight["line"], rate_hz=50)
@@ -225,3 +249,10 @@ def test_missing_port_is_one_clear_error() -> None:
 def test_config_errors_name_the_parameter(overrides, message) -> None:
     with pytest.raises(ValueError, match=message):
         ScaleConfig(**{"port": "/dev/ttyUSB0", **overrides})
+
+
+@pytest.mark.parametrize(("duration", "shown"), [("nan", "nan"), ("inf", "inf"), ("0", "0.0")])
+def test_scale_command_needs_a_finite_duration(capsys, duration, shown) -> None:
+    assert main(["tcr", "scale", "--port", "/dev/ttyUSB0", f"--duration={duration}"]) == 2
+    assert capsys.readouterr().err == (
+        f"audio-vla tcr: error: --duration must be a finite number of seconds > 0, got {shown}\n")

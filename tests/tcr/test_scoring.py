@@ -97,7 +97,10 @@ def test_task_registry() -> None:
     ("overrides", "message"),
     [
         ({"scale_mode": "weighed"}, "scale_mode must be one of removed, added"),
-        ({"target_grams": 0.0}, "target_grams must be > 0"),
+        ({"target_grams": 0.0}, "target_grams must be a finite number > 0"),
+        ({"target_grams": float("nan")}, "target_grams must be a finite number > 0"),
+        ({"tolerance_grams": float("inf")}, "tolerance_grams >= 0, got 5.0 and inf"),
+        ({"erase_success_tcr": float("nan")}, r"erase_success_tcr must be in \(0, 1\]"),
         ({"erase_success_tcr": 1.5}, r"erase_success_tcr must be in \(0, 1\]"),
         ({"markers": ("mauve",)}, "marker colour 'mauve'"),
     ],

@@ -8,6 +8,12 @@ imported inside the handlers, so ``--help`` stays fast.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import math
+import os
+import sys
+import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -73,6 +79,24 @@ def _markers(text: str) -> tuple[str, ...]:
     return tuple(m.strip().replace("/", ",") for m in text.split(",") if m.strip())
 
 
+@contextlib.contextmanager
+def _stderr_of_c_libraries() -> Iterator[list[str]]:
+    """Collects what is written to file descriptor 2 meanwhile: image codecs (libpng, OpenCV's
+    log) print their complaints there, which would add lines to a one-line error."""
+    said: list[str] = []
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield said
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            said.extend(sink.read().decode(errors="replace").splitlines())
+
+
 def _read_image(path: Path) -> Any:
     import cv2
     import numpy as np
@@ -83,9 +107,16 @@ def _read_image(path: Path) -> Any:
         data = np.frombuffer(path.read_bytes(), np.uint8)
     except OSError as e:
         raise AudioVlaError(f"cannot read image {path}: {e.strerror}") from e
-    bgr = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+    reason = "not an image OpenCV can decode"
+    with _stderr_of_c_libraries() as said:
+        try:
+            bgr = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+        except cv2.error as e:  # e.g. a header claiming more pixels than OpenCV decodes
+            bgr, reason = None, f"{reason} ({e.err})"
     if bgr is None:
-        raise AudioVlaError(f"cannot read image {path}: not an image OpenCV can decode")
+        raise AudioVlaError(f"cannot read image {path}: {reason}")
+    for line in said:  # decoded despite complaints (a damaged JPEG): let the user see them
+        print(f"audio-vla tcr: warning: {path}: {line}", file=sys.stderr)
     return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
 
 
@@ -95,7 +126,7 @@ def run_whiteboard(args: argparse.Namespace) -> int:
     from audio_vla_core.tcr.scoring import EraseScorer, TaskConfig
 
     width, height = _board_size(args.board_mm)
-    corners = tuple(parse_corners(args.corners).ravel().tolist()) if args.corners else ()
+    corners = () if args.corners is None else tuple(parse_corners(args.corners).ravel().tolist())
     try:
         config = TaskConfig(board_corners=corners, board_width_mm=width, board_height_mm=height,
                             markers=_markers(args.markers), baseline_frames=1)
@@ -180,8 +211,8 @@ def run_scale(args: argparse.Namespace) -> int:
     from audio_vla_core.tcr.scale import ScaleConfig
     from audio_vla_core.tcr.scoring import ScoopScorer, TaskConfig
 
-    if args.duration <= 0:
-        raise ConfigError("--duration must be > 0")
+    if not 0 < args.duration < math.inf:
+        raise ConfigError(f"--duration must be a finite number of seconds > 0, got {args.duration}")
     try:
         config = ScaleConfig(port=args.port, baud=args.baud, format=args.format)
         task = TaskConfig(target_grams=args.target_grams, tolerance_grams=args.tolerance_grams,

@@ -29,10 +29,30 @@ _EDGE_HALF_WIDTH = 3
 _MIN_BOARD_FRACTION = 0.08  # of the image area
 _MIN_QUAD_FILL = 0.93  # region area / fitted quadrilateral area
 _MAX_OUTLINE_ON_IMAGE_EDGE = 0.05  # a board region touching the image border is not a board
+# Smaller images hold no board with all four edges in view (the edge band alone is ~10 px).
+_MIN_DETECT_PX = 32
+# Corner coordinates beyond this are no camera's pixels (and would overflow float32 maths).
+_MAX_CORNER_PX = 1e5
 
 
-class BoardNotFound(AudioVlaError):
+class WhiteboardError(AudioVlaError):
+    """A frame cannot be scored (not an RGB image, wrong size, board not visible)."""
+
+
+class BoardNotFound(WhiteboardError):
     """No whiteboard could be found in the frame; calibrated corners are needed."""
+
+
+def check_rgb(image: np.ndarray) -> np.ndarray:
+    """``image`` if it is HxWx3 uint8 with at least one pixel, else :class:`WhiteboardError`
+    (OpenCV would fail deep inside on anything else, or silently rescale it)."""
+    image = np.asarray(image)
+    if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8 or image.size == 0:
+        raise WhiteboardError(
+            f"expected an RGB image with 8 bits per channel, got an array of shape "
+            f"{image.shape} and type {image.dtype}"
+        )
+    return image
 
 
 def corners_from_values(values: Sequence[float]) -> np.ndarray:
@@ -42,9 +62,15 @@ def corners_from_values(values: Sequence[float]) -> np.ndarray:
             f"board corners need 8 numbers (x1,y1,...,x4,y4 clockwise from top-left), "
             f"got {len(values)}"
         )
-    corners = np.asarray(values, dtype=np.float32).reshape(4, 2)
-    if not np.all(np.isfinite(corners)):
-        raise ConfigError(f"board corners must be finite numbers, got {list(values)}")
+    try:
+        corners = np.asarray(values, dtype=np.float64).reshape(4, 2)
+    except (TypeError, ValueError):
+        raise ConfigError(f"board corners must be numbers, got {list(values)}") from None
+    if not np.all(np.abs(corners) <= _MAX_CORNER_PX):  # also false for NaN
+        raise ConfigError(
+            f"board corners must be finite pixel coordinates within +-{_MAX_CORNER_PX:g}, "
+            f"got {list(values)}"
+        )
     edges = np.roll(corners, -1, axis=0) - corners
     turns = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(
         edges, -1, axis=0
@@ -54,7 +80,7 @@ def corners_from_values(values: Sequence[float]) -> np.ndarray:
             "board corners must form a convex quadrilateral listed clockwise from the top-left "
             f"(image y points down), got {corners.round(1).tolist()}"
         )
-    return corners
+    return corners.astype(np.float32)
 
 
 def parse_corners(text: str) -> np.ndarray:
@@ -114,11 +140,17 @@ def ellipse_kernel(size: int) -> np.ndarray:
 def detect_board(rgb: np.ndarray) -> np.ndarray:
     """Corners (clockwise from top-left) of the whiteboard in a frame of the clear board.
 
-    Raises :class:`BoardNotFound` with the reason when the bright region around the centre is
-    too small or not a quadrilateral (board partly hidden, bright wall touching it, ...).
+    Raises :class:`BoardNotFound` with the reason when the image or the bright region around the
+    centre is too small, or the region is not a quadrilateral (board partly hidden, bright wall
+    touching it, ...), and :class:`WhiteboardError` when ``rgb`` is not an RGB image.
     """
+    h, w = check_rgb(rgb).shape[:2]
+    if min(h, w) < _MIN_DETECT_PX:
+        raise BoardNotFound(
+            f"no whiteboard found: a {w}x{h} image is too small to find one in (at least "
+            f"{_MIN_DETECT_PX}x{_MIN_DETECT_PX} px); give the board corners"
+        )
     gray = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2GRAY)
-    h, w = gray.shape
     surface = cv2.morphologyEx(
         gray, cv2.MORPH_CLOSE, ellipse_kernel(int(max(h, w) * _STROKE_CLOSE_FRACTION))
     )

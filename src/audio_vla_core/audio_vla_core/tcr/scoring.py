@@ -15,6 +15,7 @@ and can be asked for its score at any time (live) or at the end (final).
 from __future__ import annotations
 
 import abc
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar, Generic, Protocol, TypeVar
@@ -89,8 +90,10 @@ class ScoopTaskConfig:
     scale_mode: str = "removed"
 
     def __post_init__(self) -> None:
-        if self.target_grams <= 0 or self.tolerance_grams < 0:
-            raise ValueError("target_grams must be > 0 and tolerance_grams >= 0")
+        # written so that NaN fails too
+        if not (0 < self.target_grams < math.inf and 0 <= self.tolerance_grams < math.inf):
+            raise ValueError(f"target_grams must be a finite number > 0 and tolerance_grams "
+                             f">= 0, got {self.target_grams} and {self.tolerance_grams}")
         if self.scale_mode not in SCALE_MODES:
             raise ValueError(
                 f"scale_mode must be one of {', '.join(SCALE_MODES)}, got {self.scale_mode!r}"

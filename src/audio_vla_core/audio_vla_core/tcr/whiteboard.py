@@ -25,9 +25,11 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from audio_vla_core.errors import AudioVlaError
+from audio_vla_core.errors import ConfigError
 from audio_vla_core.tcr.board import (
     BoardView,
+    WhiteboardError,
+    check_rgb,
     corners_from_values,
     detect_board,
     ellipse_kernel,
@@ -49,10 +51,7 @@ _OCCLUDER_MIN_MM2 = 300.0
 _WHITE_BAND = (0.85, 1.15)
 _MIN_WHITE_FRACTION = 0.2  # of the board region at baseline, or the corners are wrong
 _GAIN_SAMPLES = 20000
-
-
-class WhiteboardError(AudioVlaError):
-    """A frame cannot be scored against the baseline (wrong size, board not visible)."""
+_MAX_BOARD_PX = 4000  # per side of the rectified board: each frame makes a dozen such arrays
 
 
 @dataclass(frozen=True)
@@ -83,20 +82,32 @@ class WhiteboardConfig:
     def __post_init__(self) -> None:
         if self.board_corners:
             corners_from_values(self.board_corners)
+        numbers = {name: getattr(self, name) for name in (
+            "board_width_mm", "board_height_mm", "mm_per_px", "border_mm", "colour_tolerance",
+            "cell_mm", "occlusion_margin_mm")}
+        for name, value in numbers.items():
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ConfigError(f"{name} must be a finite number, got {value!r}")
         if min(self.board_width_mm, self.board_height_mm, self.mm_per_px) <= 0:
-            raise ValueError("board_width_mm, board_height_mm and mm_per_px must be > 0")
+            raise ConfigError("board_width_mm, board_height_mm and mm_per_px must be > 0")
         if min(self.board_width_mm, self.board_height_mm) / self.mm_per_px < 50:
-            raise ValueError("the rectified board must be at least 50 px on each side")
+            raise ConfigError("the rectified board must be at least 50 px on each side")
+        if max(self.board_width_mm, self.board_height_mm) / self.mm_per_px > _MAX_BOARD_PX:
+            raise ConfigError(
+                f"the rectified board must be at most {_MAX_BOARD_PX} px on each side: "
+                f"{self.board_width_mm:g}x{self.board_height_mm:g} mm at "
+                f"{self.mm_per_px:g} mm_per_px is too large"
+            )
         if not 0 <= 2 * self.border_mm < min(self.board_width_mm, self.board_height_mm):
-            raise ValueError("border_mm must be >= 0 and leave part of the board to score")
+            raise ConfigError("border_mm must be >= 0 and leave part of the board to score")
         if self.cell_mm < self.mm_per_px or self.occlusion_margin_mm < 0:
-            raise ValueError("cell_mm must be >= mm_per_px and occlusion_margin_mm >= 0")
+            raise ConfigError("cell_mm must be >= mm_per_px and occlusion_margin_mm >= 0")
         if not 0 < self.colour_tolerance < 1:
-            raise ValueError(f"colour_tolerance must be in (0, 1), got {self.colour_tolerance}")
+            raise ConfigError(f"colour_tolerance must be in (0, 1), got {self.colour_tolerance}")
         if self.baseline_frames < 1:
-            raise ValueError("baseline_frames must be >= 1")
+            raise ConfigError("baseline_frames must be >= 1")
         if not self.markers:
-            raise ValueError("markers is empty: name at least one marker colour")
+            raise ConfigError("markers is empty: name at least one marker colour")
         for marker in self.markers:
             parse_ink(marker)
 
@@ -211,6 +222,7 @@ class FrameAnalysis:
 
 def analyse(frame: np.ndarray, baseline: Baseline, config: WhiteboardConfig) -> FrameAnalysis:
     """Which baseline marks remain in ``frame`` and which parts of the board are covered."""
+    frame = check_rgb(frame)
     if frame.shape != baseline.frame_shape:
         raise WhiteboardError(
             f"frame is {frame.shape[1]}x{frame.shape[0]}, the episode's baseline was "
@@ -276,10 +288,11 @@ class WhiteboardTracker:
         A frame in which no board is found while building the baseline raises
         :class:`BoardNotFound` and the baseline starts over with the next frames.
         """
+        frame = check_rgb(frame)
         if self.baseline is None:
             if self._pending and frame.shape != self._pending[0].shape:
                 self._pending = []  # the camera changed mode: start the baseline over
-            self._pending.append(np.array(frame, dtype=np.uint8, copy=True))
+            self._pending.append(frame.copy())
             if len(self._pending) < self.config.baseline_frames:
                 return None
             pending, self._pending = self._pending, []
