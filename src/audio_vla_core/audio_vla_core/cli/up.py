@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from audio_vla_core.errors import ConfigError
@@ -47,6 +48,8 @@ def run(args: argparse.Namespace) -> int:
                 + (" respawn" if spec.respawn else "")
             )
         return 0
-    if args.duration is not None and args.duration <= 0:
-        raise ConfigError(f"--duration must be > 0, got {args.duration:g}")
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise ConfigError(
+            f"--duration must be a finite number of seconds > 0, got {args.duration:g}"
+        )
     return Supervisor(profile).run(args.duration)

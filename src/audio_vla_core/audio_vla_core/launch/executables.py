@@ -16,17 +16,22 @@ def _prefixes() -> list[Path]:
     return [*ament, Path(sys.prefix)]
 
 
+def _is_executable(path: str) -> bool:
+    # os.path.isfile is False (never raises) for a name the system refuses, e.g. too long.
+    return os.path.isfile(path) and os.access(path, os.X_OK)
+
+
 def resolve_executable(spec: NodeSpec) -> str:
     """``<prefix>/lib/<package>/<executable>`` for each ament prefix, else PATH."""
     exe = spec.executable
     if os.path.isabs(exe):
-        if os.access(exe, os.X_OK):
+        if _is_executable(exe):
             return exe
         raise ConfigError(f"node '{spec.name}': {exe} is not an executable file")
     for prefix in _prefixes():
-        candidate = prefix / "lib" / spec.package / exe
-        if candidate.is_file() and os.access(candidate, os.X_OK):
-            return str(candidate)
+        candidate = str(prefix / "lib" / spec.package / exe)
+        if _is_executable(candidate):
+            return candidate
     found = shutil.which(
         exe, path=os.pathsep.join([str(Path(sys.prefix) / "bin"), os.environ.get("PATH", "")])
     )

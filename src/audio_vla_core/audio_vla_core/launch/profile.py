@@ -3,23 +3,24 @@
 A profile is YAML in ``ros2_ws/launch/``; each node entry names an installed executable and a
 params file (the node's parameter schema: every parameter with its default and type). Inline
 ``parameters`` and ``--set NODE.PARAM=VALUE`` overrides are checked against that schema here,
-before anything starts, so a typo or wrong type is one line naming the file, line or key.
+and every other setting for its type and range, before anything starts, so a typo or a wrong
+value is one `ConfigError` line naming the file and line, or the key.
 The same parsed profile drives both `audio-vla up` and the ROS 2 ``*.launch.py`` files.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from audio_vla_core.errors import ConfigError
-from audio_vla_core.launch.yaml_lines import LineDict, load_yaml
+from audio_vla_core.launch.parameters import checked, flat_parameters, kind_name, read_params_file
+from audio_vla_core.launch.yaml_lines import LineDict, load_yaml, parse_value, shown
 
 # Hardware and services a profile may require; `audio-vla doctor` checks each.
 REQUIREMENTS = ("can", "audio", "camera", "gpu")
@@ -42,7 +43,13 @@ _NODE_KEYS = {
     "stop_last",
 }
 _LOG_LEVELS = ("debug", "info", "warn", "error", "fatal")
-_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+# At most 200 characters: a node's params file in the run folder is named after it.
+MAX_NAME = 200
+_TOKEN = r"[A-Za-z_][A-Za-z0-9_]*"
+_NAMESPACE = re.compile(rf"/|(/{_TOKEN})+")
+_TOPIC = re.compile(rf"(~/|/)?{_TOKEN}(/{_TOKEN})*")
+_ENV_NAME = re.compile(_TOKEN)
 RUN_DIR = "{run_dir}"
 PROJECT = "{project}"  # the folder holding ros2_ws/ (shipped checkpoints, sample bags)
 
@@ -129,7 +136,7 @@ class Profile:
             if spec.name == name:
                 return spec
         raise ConfigError(
-            f"profile '{self.name}' has no node '{name}'; nodes: {', '.join(self.node_names)}"
+            f"profile '{self.name}' has no node {shown(name)}; nodes: {', '.join(self.node_names)}"
         )
 
     @property
@@ -156,22 +163,32 @@ def find_workspace(start: Path | None = None) -> Path:
 
 
 def available_profiles(workspace: Path) -> list[str]:
-    return sorted(p.stem for p in (workspace / "launch").glob("*.yaml"))
+    return sorted(p.stem for p in (workspace / "launch").glob("*.yaml") if p.is_file())
 
 
 def profile_path(name_or_path: str, workspace: Path) -> Path:
-    if name_or_path.endswith((".yaml", ".yml")) or os.sep in name_or_path:
-        path = Path(name_or_path)
-        if not path.is_file():
-            raise ConfigError(f"profile file {path} does not exist")
+    explicit = name_or_path.endswith((".yaml", ".yml")) or os.sep in name_or_path
+    path = Path(name_or_path) if explicit else workspace / "launch" / f"{name_or_path}.yaml"
+    if _is_file(path, "profile"):
         return path
-    path = workspace / "launch" / f"{name_or_path}.yaml"
-    if not path.is_file():
-        known = ", ".join(available_profiles(workspace)) or "none"
-        raise ConfigError(
-            f"unknown profile '{name_or_path}'; available: {known} (in {path.parent})"
-        )
-    return path
+    if explicit or path.exists():
+        raise ConfigError(f"profile file {path} {_not_a_file(path)}")
+    known = ", ".join(available_profiles(workspace)) or "none"
+    raise ConfigError(
+        f"unknown profile {shown(name_or_path)}; available: {known} (in {path.parent})"
+    )
+
+
+def _is_file(path: Path, what: str) -> bool:
+    """Whether ``path`` is a regular file; a name the system refuses (too long) is an error."""
+    try:
+        return path.is_file()
+    except OSError as e:
+        raise ConfigError(f"{what} {shown(str(path))}: {e.strerror}") from e
+
+
+def _not_a_file(path: Path) -> str:
+    return "is not a file" if path.exists() else "does not exist"
 
 
 def load_profile(
@@ -182,22 +199,24 @@ def load_profile(
     path = profile_path(name_or_path, workspace)
     doc = load_yaml(path)
     if not isinstance(doc, LineDict):
-        raise ConfigError(f"{path}: a profile is a mapping with a 'nodes' list")
+        got = "empty" if doc is None else f"{kind_name(doc)}, not a mapping"
+        raise ConfigError(f"{path}: a profile is a mapping with a 'nodes' list; this is {got}")
     _check_keys(doc, _PROFILE_KEYS, path, "profile")
     nodes_doc = doc.get("nodes")
     if not isinstance(nodes_doc, list) or not nodes_doc:
         raise ConfigError(f"{path}:{doc.line_of('nodes')}: 'nodes' must be a non-empty list")
-    requires = _string_list(
-        doc.get("requires", []), f"{path}:{doc.line_of('requires')}: 'requires'"
-    )
+    requires = _list(doc, "requires", path, _is_str, "strings")
     for req in requires:
         if req not in REQUIREMENTS:
             raise ConfigError(
-                f"{path}:{doc.line_of('requires')}: unknown requirement '{req}'; "
+                f"{path}:{doc.line_of('requires')}: unknown requirement {shown(req)}; "
                 f"known: {', '.join(REQUIREMENTS)}"
             )
     project = str(workspace.resolve().parent)
-    nodes = [_node(n, path, workspace).substituted(PROJECT, project) for n in nodes_doc]
+    nodes = [
+        _node(n, path, doc.line_of("nodes"), workspace).substituted(PROJECT, project)
+        for n in nodes_doc
+    ]
     names = [n.name for n in nodes]
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
@@ -205,11 +224,9 @@ def load_profile(
     profile = Profile(
         name=path.stem,
         path=path,
-        description=str(doc.get("description", "")),
+        description=_field(doc, "description", "", _is_str, "a string", path),
         requires=tuple(requires),
-        environment=_environment(
-            doc.get("environment", {}), f"{path}:{doc.line_of('environment')}"
-        ),
+        environment=_environment(doc, path),
         nodes=tuple(nodes),
     )
     return apply_overrides(profile, overrides)
@@ -219,81 +236,117 @@ def _check_keys(doc: LineDict, known: Iterable[str], path: Path, what: str) -> N
     for key in doc:
         if key not in known:
             raise ConfigError(
-                f"{path}:{doc.line_of(key)}: unknown {what} key '{key}'; "
+                f"{path}:{doc.line_of(key)}: unknown {what} key {shown(key)}; "
                 f"known: {', '.join(sorted(known))}"
             )
 
 
-def _string_list(value: Any, where: str) -> list[str]:
-    if not isinstance(value, list) or not all(isinstance(v, (str, int, float)) for v in value):
-        raise ConfigError(f"{where} must be a list of strings")
-    return [str(v) for v in value]
+def _is_str(value: Any) -> bool:
+    return isinstance(value, str)
 
 
-def _environment(value: Any, where: str) -> dict[str, str]:
-    if not isinstance(value, dict):
-        raise ConfigError(f"{where}: 'environment' must be a mapping of NAME: value")
-    return {str(k): str(v) for k, v in value.items()}
+def _is_bool(value: Any) -> bool:
+    return isinstance(value, bool)
 
 
-def _node(doc: Any, path: Path, workspace: Path) -> NodeSpec:
+def _is_number(value: Any) -> bool:
+    """An int or a finite float, not a bool."""
+    return type(value) is int or (type(value) is float and math.isfinite(value))
+
+
+def _is_text(value: Any) -> bool:
+    """What an argument or environment value may be: a string or a number."""
+    return isinstance(value, str) or _is_number(value)
+
+
+def _field(
+    doc: LineDict, key: str, default: Any, check: Callable[[Any], bool], what: str, path: Path
+) -> Any:
+    """``doc[key]`` (``default`` when absent), which must pass ``check``."""
+    if key not in doc:
+        return default
+    if not check(doc[key]):
+        raise ConfigError(
+            f"{path}:{doc.line_of(key)}: '{key}' must be {what}, got {shown(doc[key])}"
+        )
+    return doc[key]
+
+
+def _list(
+    doc: LineDict, key: str, path: Path, check: Callable[[Any], bool], what: str
+) -> list[Any]:
+    return _field(
+        doc, key, [], lambda v: isinstance(v, list) and all(map(check, v)), f"a list of {what}",
+        path,
+    )
+
+
+def _mapping(doc: LineDict, key: str, path: Path, what: str) -> LineDict:
+    return _field(doc, key, LineDict(), lambda v: isinstance(v, LineDict), what, path)
+
+
+def _environment(doc: LineDict, path: Path) -> dict[str, str]:
+    env = _mapping(doc, "environment", path, "a mapping of NAME: value")
+    for name, value in env.items():
+        where = f"{path}:{env.line_of(name)}: environment"
+        if not _ENV_NAME.fullmatch(name):
+            raise ConfigError(f"{where} name {shown(name)} is not a valid variable name")
+        if not _is_text(value):
+            raise ConfigError(
+                f"{where} value of '{name}' must be a string or a number, got {shown(value)}"
+            )
+    return {name: str(value) for name, value in env.items()}
+
+
+def _node(doc: Any, path: Path, nodes_line: int, workspace: Path) -> NodeSpec:
     if not isinstance(doc, LineDict):
-        raise ConfigError(f"{path}: every entry of 'nodes' must be a mapping")
-    at = f"{path}:{doc.line}"
+        raise ConfigError(
+            f"{path}:{nodes_line}: every entry of 'nodes' must be a mapping, got {shown(doc)}"
+        )
     _check_keys(doc, _NODE_KEYS, path, "node")
     for key in ("name", "package", "executable"):
         if not isinstance(doc.get(key), str) or not doc[key]:
-            raise ConfigError(f"{at}: node entry needs '{key}' (a string)")
+            raise ConfigError(f"{path}:{doc.line_of(key)}: node entry needs '{key}' (a string)")
     name = doc["name"]
-    if not _NAME.match(name):
-        raise ConfigError(
-            f"{path}:{doc.line_of('name')}: node name '{name}' is not a valid ROS name"
-        )
+    for key, what in (("name", "node name"), ("package", "package name")):
+        if not _NAME.fullmatch(doc[key]) or len(doc[key]) > MAX_NAME:
+            raise ConfigError(
+                f"{path}:{doc.line_of(key)}: {what} {shown(doc[key])} is not a valid ROS name "
+                f"(a letter, then letters, digits and _, at most {MAX_NAME})"
+            )
     where = f"{path}:{doc.line}: node '{name}'"
-
-    params_file = None
-    parameters: dict[str, Any] = {}
-    if "params" in doc:
-        params_file = _resolve(doc["params"], path, workspace)
-        parameters = read_params_file(params_file)
-    inline = doc.get("parameters", {})
-    if not isinstance(inline, dict):
-        raise ConfigError(f"{path}:{doc.line_of('parameters')}: 'parameters' must be a mapping")
-    for key, value in _flatten(inline).items():
-        parameters[key] = _checked(
-            parameters, key, value, f"{path}:{doc.line_of('parameters')}: node '{name}'"
-        )
-
-    remappings = doc.get("remappings", {})
-    if not isinstance(remappings, dict):
-        raise ConfigError(
-            f"{path}:{doc.line_of('remappings')}: 'remappings' must be a mapping FROM: TO"
-        )
-    log_level = str(doc.get("log_level", "info")).lower()
-    if log_level not in _LOG_LEVELS:
-        raise ConfigError(
-            f"{path}:{doc.line_of('log_level')}: log_level must be one of {', '.join(_LOG_LEVELS)}"
-        )
-    respawn = doc.get("respawn", False)
-    if not isinstance(respawn, bool):
-        raise ConfigError(f"{path}:{doc.line_of('respawn')}: 'respawn' must be true or false")
-    try:
-        respawn_delay = float(doc.get("respawn_delay", 1.0))
-        max_respawns = int(doc.get("max_respawns", 10))
-    except (TypeError, ValueError) as e:
-        raise ConfigError(f"{where}: respawn_delay / max_respawns must be numbers") from e
-    ros = doc.get("ros", True)
-    stop_last = doc.get("stop_last", not ros)
-    for key, value in (("ros", ros), ("stop_last", stop_last)):
-        if not isinstance(value, bool):
-            raise ConfigError(f"{path}:{doc.line_of(key)}: '{key}' must be true or false")
+    ros = _field(doc, "ros", True, _is_bool, "true or false", path)
     if not ros and ({"params", "parameters", "remappings"} & set(doc)):
         raise ConfigError(
             f"{where}: a node with 'ros: false' takes no params, parameters or remappings"
         )
-    namespace = str(doc.get("namespace", "/"))
-    if not namespace.startswith("/"):
-        namespace = "/" + namespace
+
+    params_file = None
+    parameters: dict[str, Any] = {}
+    if "params" in doc:
+        params_file = _resolve(doc, path, workspace)
+        parameters = read_params_file(params_file)
+    inline = _mapping(doc, "parameters", path, "a mapping of PARAM: value")
+    parameters.update(flat_parameters(inline, path, parameters, f": node '{name}'"))
+
+    remappings = _mapping(doc, "remappings", path, "a mapping FROM: TO")
+    for src, dst in remappings.items():
+        if not (isinstance(dst, str) and _TOPIC.fullmatch(src) and _TOPIC.fullmatch(dst)):
+            raise ConfigError(
+                f"{path}:{remappings.line_of(src)}: remapping {shown(src)}: {shown(dst)} "
+                "must map a ROS name to a ROS name"
+            )
+    log_level = _field(
+        doc, "log_level", "info", lambda v: _is_str(v) and v.lower() in _LOG_LEVELS,
+        f"one of {', '.join(_LOG_LEVELS)}", path,
+    ).lower()
+    namespace = _field(doc, "namespace", "/", _is_str, "a string", path)
+    namespace = namespace if namespace.startswith("/") else "/" + namespace
+    if not _NAMESPACE.fullmatch(namespace):
+        raise ConfigError(
+            f"{path}:{doc.line_of('namespace')}: namespace {shown(namespace)} is not a valid ROS "
+            "namespace (/ or /a/b: letters, digits and _, not starting with a digit)"
+        )
     return NodeSpec(
         name=name,
         package=doc["package"],
@@ -301,100 +354,49 @@ def _node(doc: Any, path: Path, workspace: Path) -> NodeSpec:
         namespace=namespace,
         parameters=parameters,
         params_file=params_file,
-        remappings={str(k): str(v) for k, v in remappings.items()},
-        args=tuple(_string_list(doc.get("args", []), f"{path}:{doc.line_of('args')}: 'args'")),
-        respawn=respawn,
-        respawn_delay=respawn_delay,
-        max_respawns=max_respawns,
-        environment=_environment(
-            doc.get("environment", {}), f"{path}:{doc.line_of('environment')}"
+        remappings=dict(remappings),
+        args=tuple(str(a) for a in _list(doc, "args", path, _is_text, "strings or numbers")),
+        respawn=_field(doc, "respawn", False, _is_bool, "true or false", path),
+        respawn_delay=float(
+            _field(doc, "respawn_delay", 1.0, lambda v: _is_number(v) and v >= 0,
+                   "a number of seconds >= 0", path)
         ),
+        max_respawns=_field(doc, "max_respawns", 10, lambda v: type(v) is int and v >= 0,
+                            "an integer >= 0", path),
+        environment=_environment(doc, path),
         log_level=log_level,
         ros=ros,
-        stop_last=stop_last,
+        stop_last=_field(doc, "stop_last", not ros, _is_bool, "true or false", path),
     )
 
 
-def _resolve(value: Any, profile: Path, workspace: Path) -> Path:
-    """A params path: absolute, or relative to ros2_ws/params/."""
-    candidate = Path(str(value))
+def _resolve(doc: LineDict, profile: Path, workspace: Path) -> Path:
+    """A node's params file: absolute, or relative to ros2_ws/params/."""
+    value = _field(doc, "params", "", lambda v: _is_str(v) and v, "a file name", profile)
+    candidate = Path(value)
     path = candidate if candidate.is_absolute() else workspace / "params" / candidate
-    if not path.is_file():
-        raise ConfigError(f"{profile}: params file {path} does not exist")
+    where = f"{profile}:{doc.line_of('params')}: params file"
+    if not _is_file(path, where):
+        raise ConfigError(f"{where} {path} {_not_a_file(path)}")
     return path
-
-
-def read_params_file(path: Path) -> dict[str, Any]:
-    """The flattened parameters of a single-node ROS params file (``NODE: ros__parameters:``)."""
-    doc = load_yaml(path)
-    if not isinstance(doc, dict) or len(doc) != 1:
-        raise ConfigError(
-            f"{path}: a params file holds one node: 'NODE_NAME: {{ros__parameters: ...}}'"
-        )
-    (section,) = doc.values()
-    if not isinstance(section, dict) or not isinstance(section.get("ros__parameters"), dict):
-        raise ConfigError(f"{path}: missing 'ros__parameters' under the node name")
-    return _flatten(section["ros__parameters"])
-
-
-def _flatten(params: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in params.items():
-        full = f"{prefix}{key}"
-        if isinstance(value, dict):
-            out.update(_flatten(value, f"{full}."))
-        else:
-            out[full] = value
-    return out
-
-
-def _type_name(value: Any) -> str:
-    """'a number', 'an integer', 'a list of numbers', ... for error messages."""
-    if isinstance(value, list):
-        return f"a list of {_type_name(value[0]).split(' ', 1)[1]}s" if value else "a list"
-    names = {bool: "a bool", int: "an integer", float: "a number", str: "a string"}
-    return names.get(type(value), f"a {type(value).__name__}")
-
-
-def _compatible(expected: Any, value: Any) -> bool:
-    if isinstance(expected, bool) or isinstance(value, bool):
-        return isinstance(expected, bool) and isinstance(value, bool)
-    if isinstance(expected, float):
-        return isinstance(value, (int, float))
-    if isinstance(expected, list):
-        return isinstance(value, list) and (
-            not expected or not value or all(_compatible(expected[0], v) for v in value)
-        )
-    return type(value) is type(expected)
-
-
-def _checked(schema: Mapping[str, Any], key: str, value: Any, where: str) -> Any:
-    if key in schema and not _compatible(schema[key], value):
-        raise ConfigError(
-            f"{where}: parameter '{key}' must be {_type_name(schema[key])} "
-            f"(like {schema[key]!r}), got {value!r}"
-        )
-    return float(value) if isinstance(schema.get(key), float) else value
 
 
 def apply_overrides(profile: Profile, overrides: Sequence[str]) -> Profile:
     """Apply ``NODE.PARAM=VALUE`` overrides (VALUE in YAML syntax, like ``ros2 run -p``)."""
     nodes = {n.name: n for n in profile.nodes}
     for item in overrides:
+        where = f"--set {shown(item)}"
         target, sep, raw = item.partition("=")
         node_name, dot, key = target.partition(".")
-        if not sep or not dot or not key:
-            raise ConfigError(f"--set {item!r}: expected NODE.PARAM=VALUE")
+        if not sep or not dot or not node_name or not key:
+            raise ConfigError(f"{where}: expected NODE.PARAM=VALUE")
         spec = nodes.get(node_name) or profile.node(node_name)
         if key not in spec.parameters:
             known = ", ".join(sorted(spec.parameters)) or "none"
             raise ConfigError(
-                f"--set {item!r}: node '{node_name}' has no parameter '{key}'; known: {known}"
+                f"{where}: node '{node_name}' has no parameter {shown(key)}; known: {known}"
             )
-        try:
-            value = yaml.safe_load(raw) if raw else ""
-        except yaml.YAMLError as e:
-            raise ConfigError(f"--set {item!r}: value is not valid YAML") from e
-        value = _checked(spec.parameters, key, value, f"--set {item!r}")
+        value = parse_value(raw, where) if raw else ""
+        value = checked(spec.parameters, key, value, where)
         nodes[node_name] = replace(spec, parameters={**spec.parameters, key: value})
     return replace(profile, nodes=tuple(nodes[n.name] for n in profile.nodes))

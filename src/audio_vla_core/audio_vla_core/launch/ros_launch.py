@@ -70,7 +70,7 @@ def generate_profile_launch(launch_file: str) -> Any:
         for key, value in profile_defaults(profile).items()
         if key not in os.environ
     ]
-    run_dir = Path(tempfile.mkdtemp(prefix=f"audio-vla-{profile.name}-"))  # {run_dir}
+    run_dir = Path(tempfile.mkdtemp(prefix=f"audio-vla-{profile.name[:64]}-"))  # {run_dir}
     for spec in (s.with_run_dir(run_dir) for s in profile.nodes):
         actions.append(Node(**node_action_arguments(spec)) if spec.ros
                        else ExecuteProcess(**process_action_arguments(spec)))

@@ -82,7 +82,8 @@ class Supervisor:
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._stop_reason = ""
-        self._run_dir = Path(tempfile.mkdtemp(prefix=f"audio-vla-{profile.name}-"))
+        # The profile's file name may be as long as a name can be: shortened for the folder's.
+        self._run_dir = Path(tempfile.mkdtemp(prefix=f"audio-vla-{profile.name[:64]}-"))
         env = os.environ if base_env is None else base_env
         # Resolve every executable before starting anything: a missing one starts nothing.
         self._children = []
