@@ -306,7 +306,7 @@ def test_node_config_error_is_one_line(spawn, tmp_path):
     assert launcher.wait(timeout=20) == 1
     out = launcher.output()
     assert (
-        "error: node 'third_person_camera': fps and step_hz must be > 0, got -3.0 and 25.0" in out
+        "error: node 'third_person_camera': fps must be >= 0.01 and <= 1000, got -3.0" in out
     )
     assert "node 'third_person_camera' exited with code 2" in out
     assert "Traceback" not in out
@@ -324,7 +324,7 @@ def test_node_config_error_is_one_line(spawn, tmp_path):
             ["up", "smoke", "--set", "topic_monitor.bogus=1"],
             "node 'topic_monitor' has no parameter 'bogus'",
         ),
-        (["up", "smoke", "--duration", "-1"], "--duration must be > 0"),
+        (["up", "smoke", "--duration", "-1"], "--duration must be a finite number of seconds > 0"),
     ],
 )
 def test_user_mistakes_are_one_line_errors(spawn, args, message):

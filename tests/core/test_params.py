@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import pytest
@@ -10,8 +11,10 @@ from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from audio_vla_core.camera.config import CameraConfig
 from audio_vla_core.errors import ConfigError
 from audio_vla_core.ros.params import declare_config
+from contact_mic.config import ContactMicConfig
 
 
 @dataclass(frozen=True)
@@ -75,3 +78,18 @@ def test_overrides_are_typed(make_node):
 def test_bad_parameters_name_the_parameter(make_node, overrides, message):
     with pytest.raises(ConfigError, match=message):
         declare_config(make_node(**overrides), DemoConfig)
+
+
+@pytest.mark.parametrize(
+    ("config", "overrides", "message"),
+    [
+        (CameraConfig, {"fps": math.inf}, r"fps must be >= 0\.01 and <= 1000, got inf"),
+        (CameraConfig, {"fps": math.nan}, r"fps must be >= 0\.01 and <= 1000, got nan"),
+        (ContactMicConfig, {"step_hz": math.inf}, r"step_hz must be > 0 and <= 1000, got inf"),
+    ],
+)
+def test_non_finite_doubles_are_refused_naming_node_and_parameter(
+    make_node, config, overrides, message
+):
+    with pytest.raises(ConfigError, match=rf"^node 'demo': {message}$"):
+        declare_config(make_node(**overrides), config)

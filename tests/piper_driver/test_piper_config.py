@@ -21,7 +21,7 @@ def test_defaults_are_the_real_robot() -> None:
 @pytest.mark.parametrize(("kwargs", "match"), [
     ({"interface": "canbus"}, "interface 'canbus' is not a python-can interface"),
     ({"mode": "teleop"}, r"mode must be one of \('control', 'observer'\)"),
-    ({"control_rate_hz": 0.0}, "control rate must be > 0 Hz"),
+    ({"control_rate_hz": 0.0}, r"control_rate_hz must be >= 0.01 and <= 1000, got 0.0"),
     ({"speed_percent": 0}, "speed_percent must be in 1..100"),
     ({"max_joint_speed": (1.0,) * 6}, "max joint speed needs 7 finite values"),
     ({"joint_upper_limits": (3.0,) + PIPER_UPPER[1:]}, "joint1: limits .* wider than the arm's"),
@@ -29,7 +29,7 @@ def test_defaults_are_the_real_robot() -> None:
       "joint_upper_limits": (0.4,) + PIPER_UPPER[1:]}, "not a finite, ordered range"),
     ({"reconnect_min_s": 3.0}, "reconnect_min_s <= reconnect_max_s"),
     ({"gripper_effort_nm": 6.0}, "gripper_effort_nm must be in 0..5"),
-    ({"stale_feedback_s": -1.0}, "stale feedback timeout must be > 0 s"),
+    ({"stale_feedback_s": -1.0}, "stale_feedback_s must be > 0 and <= 86400, got -1.0"),
     ({"realtime_priority": 120}, "realtime_priority must be 0"),
 ])
 def test_bad_values_are_one_readable_error(kwargs, match) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from audio_vla_core import validation
 from audio_vla_sim.layout import TASKS
 
 LEADERS = ("none", "expert", "sine")
@@ -44,12 +45,24 @@ class SimNodeConfig:
                              "driver opens (e.g. /tmp/piper)")
         if self.leader not in LEADERS:
             raise ValueError(f"leader must be one of {', '.join(LEADERS)}, got {self.leader!r}")
-        if self.camera_fps < 0 or self.scale_rate_hz < 0 or self.sim_joint_states_hz < 0:
-            raise ValueError("rates must be >= 0 (0 turns the output off)")
+        validation.check_rate("feedback_hz", self.feedback_hz)
+        for name in ("camera_fps", "scale_rate_hz", "sim_joint_states_hz"):
+            if getattr(self, name) != 0:  # 0 turns the output off
+                validation.check_rate(name, getattr(self, name))
         if not (16 <= self.camera_width <= 1920 and 16 <= self.camera_height <= 1080):
             raise ValueError(f"camera size {self.camera_width}x{self.camera_height} is outside "
                              "16x16..1920x1080")
         if not 1 <= self.jpeg_quality <= 100:
             raise ValueError(f"jpeg_quality must be in 1..100, got {self.jpeg_quality}")
-        if self.expert_speed <= 0 or self.leader_period_s <= 0:
-            raise ValueError("expert_speed and leader_period_s must be > 0")
+        validation.check_positive("expert_speed", self.expert_speed, 100)
+        validation.check_period("leader_period_s", self.leader_period_s)
+        validation.check_period("diagnostics_period", self.diagnostics_period)
+        validation.check_range("erase_min_force_n", self.erase_min_force_n, 0, 1000)
+        if self.mark_seed < 0:
+            raise ValueError(f"mark_seed must be >= 0 (a numpy seed), got {self.mark_seed}")
+        if not 0 <= self.realtime_priority <= 99:
+            raise ValueError(
+                f"realtime_priority must be 0 (off) or 1..99, got {self.realtime_priority}")
+        for name in ("third_person_namespace", "wrist_namespace", "audio_topic", "scale_topic",
+                     "sim_joint_states_topic"):
+            validation.check_topic(name, getattr(self, name))

@@ -4,6 +4,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from audio_vla_core.validation import (
+    MAX_AUDIO_CHANNELS,
+    MAX_RATE_HZ,
+    MAX_SAMPLE_RATE,
+    check_name,
+    check_period,
+    check_positive,
+    check_topic,
+)
+
 
 @dataclass(frozen=True)
 class ContactMicConfig:
@@ -32,15 +42,22 @@ class ContactMicConfig:
     realtime_priority: int = 60
 
     def __post_init__(self) -> None:
-        if self.sample_rate <= 0 or self.channels <= 0 or self.step_hz <= 0:
-            raise ValueError("sample_rate, channels and step_hz must be > 0")
+        check_positive("sample_rate", self.sample_rate, MAX_SAMPLE_RATE)
+        check_positive("channels", self.channels, MAX_AUDIO_CHANNELS)
+        check_positive("step_hz", self.step_hz, MAX_RATE_HZ)
         if (self.sample_rate / self.step_hz) % 1:
             raise ValueError(
                 f"sample_rate {self.sample_rate} Hz is not a whole number of frames per "
                 f"{self.step_hz:g} Hz step"
             )
+        check_period("stall_timeout", self.stall_timeout)
         if self.stall_timeout <= 1.0 / self.step_hz:
-            raise ValueError(f"stall_timeout must exceed one step ({1.0 / self.step_hz:.3f} s)")
+            raise ValueError(f"stall_timeout must exceed one step ({1.0 / self.step_hz:.3f} s), "
+                             f"got {self.stall_timeout}")
+        check_period("reopen_backoff_max", self.reopen_backoff_max)
+        check_period("diagnostics_period", self.diagnostics_period)
+        check_topic("topic", self.topic)
+        check_name("frame_id", self.frame_id)
         if not 0 <= self.realtime_priority <= 99:
             raise ValueError(
                 f"realtime_priority must be 0 (off) or 1..99, got {self.realtime_priority}"

@@ -3,12 +3,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from audio_vla_core.validation import (
+    MAX_SECONDS,
+    check_period,
+    check_positive,
+    check_range,
+    check_rate,
+)
 from piper_driver.arm import BusConfig
 from piper_driver.chunk_executor import ExecutorConfig
 from piper_driver.limits import DEFAULT_MAX_SPEED, PIPER_LOWER, PIPER_UPPER, JointLimits
 from piper_driver.protocol import GRIPPER_MAX_EFFORT_NM
 
 MODES = ("control", "observer")
+MAX_BITRATE = 1_000_000  # classic CAN, which the Piper speaks
 
 
 @dataclass(frozen=True)
@@ -55,8 +63,12 @@ class DriverConfig:
         if not 0 <= self.realtime_priority <= 99:
             raise ValueError(f"realtime_priority must be 0 (off) or 1..99, "
                              f"got {self.realtime_priority}")
-        if self.diagnostics_period_s <= 0:
-            raise ValueError(f"diagnostics_period_s must be > 0, got {self.diagnostics_period_s}")
+        check_positive("bitrate", self.bitrate, MAX_BITRATE)
+        check_rate("control_rate_hz", self.control_rate_hz)
+        for name in ("stale_feedback_s", "teleop_timeout_s", "reconnect_min_s",
+                     "reconnect_max_s", "diagnostics_period_s"):
+            check_period(name, getattr(self, name))
+        check_range("slcan_open_delay_s", self.slcan_open_delay_s, 0, MAX_SECONDS)
         self.bus_config()
         self.executor_config()
 

@@ -4,6 +4,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from audio_vla_core.validation import (
+    MAX_IMAGE_SIDE,
+    check_name,
+    check_period,
+    check_range,
+    check_rate,
+)
+
 
 @dataclass(frozen=True)
 class CameraConfig:
@@ -26,11 +34,14 @@ class CameraConfig:
     def __post_init__(self) -> None:
         if not self.source:
             raise ValueError("parameter 'source' is empty: give a device, video file or folder")
-        if self.fps < 0 or self.width <= 0 or self.height <= 0:
-            raise ValueError("fps must be >= 0 and width, height > 0")
-        if len(self.fourcc) != 4:
-            raise ValueError(f"fourcc must be 4 characters, got {self.fourcc!r}")
+        if self.fps != 0:
+            check_rate("fps", self.fps)
+        check_range("width", self.width, 1, MAX_IMAGE_SIDE)
+        check_range("height", self.height, 1, MAX_IMAGE_SIDE)
+        check_name("frame_id", self.frame_id)
+        if len(self.fourcc) != 4 or not (self.fourcc.isascii() and self.fourcc.isprintable()):
+            raise ValueError(f"fourcc must be 4 ASCII characters, got {self.fourcc!r}")
         if not 1 <= self.jpeg_quality <= 100:
             raise ValueError(f"jpeg_quality must be 1..100, got {self.jpeg_quality}")
-        if self.read_timeout <= 0:
-            raise ValueError("read_timeout must be > 0")
+        check_period("read_timeout", self.read_timeout)
+        check_period("diagnostics_period", self.diagnostics_period)

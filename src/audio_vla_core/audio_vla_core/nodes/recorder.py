@@ -26,6 +26,7 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile
 from rclpy.serialization import deserialize_message
 
+from audio_vla_core import validation
 from audio_vla_core.errors import AudioVlaError
 from audio_vla_core.recording.episodes import check_task, episode_folder
 from audio_vla_core.recording.errors import DiskFullError
@@ -85,8 +86,19 @@ class RecorderConfig:
     def __post_init__(self) -> None:
         if not self.topics:
             raise ValueError("parameter 'topics' lists nothing to record")
-        if self.tcr_timeout <= 0:
-            raise ValueError("tcr_timeout must be > 0")
+        validation.check_topics("topics", self.topics)
+        validation.check_names("topics", self.topics)
+        validation.check_name("output_dir", self.output_dir)
+        validation.check_positive("chunk_size", self.chunk_size, 2**30)  # 1 GiB, held in memory
+        validation.check_period("flush_period", self.flush_period)
+        validation.check_range("split_duration", self.split_duration, 0,
+                               validation.MAX_SECONDS)
+        validation.check_range("min_free_gb", self.min_free_gb, 0, 10**6)  # a petabyte
+        validation.check_range("queue_limit_mb", self.queue_limit_mb, 0, 2**20)  # 1 TiB of RAM
+        validation.check_period("diagnostics_period", self.diagnostics_period)
+        if self.tcr_node:
+            validation.check_topic("tcr_node", self.tcr_node)
+        validation.check_period("tcr_timeout", self.tcr_timeout)
         self.writer_options()  # validates
 
     def writer_options(self) -> WriterOptions:

@@ -16,6 +16,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory
 
+from audio_vla_core import validation
 from audio_vla_core.ros import qos
 from audio_vla_core.ros.params import declare_config
 from audio_vla_core.ros.runtime import node_main
@@ -30,6 +31,10 @@ class RunSummaryConfig:
     chunk_topic: str = "/policy/action_chunk"
     tcr_topic: str = "/tcr/score"  # final scores; live ones on <tcr_topic>/live
     summary_path: str = ""
+
+    def __post_init__(self) -> None:
+        validation.check_topic("chunk_topic", self.chunk_topic)
+        validation.check_topic("tcr_topic", self.tcr_topic)
 
 
 def _seconds(stamp) -> float:

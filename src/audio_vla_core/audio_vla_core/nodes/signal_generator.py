@@ -13,6 +13,7 @@ from rclpy.node import Node
 from rclpy.time import Duration
 from sensor_msgs.msg import Image
 
+from audio_vla_core import validation
 from audio_vla_core.ros import qos
 from audio_vla_core.ros.conversions import audio_to_msg, image_to_msg
 from audio_vla_core.ros.params import declare_config
@@ -35,15 +36,24 @@ class SignalGeneratorConfig:
     frame_id: str = "test_pattern"
 
     def __post_init__(self) -> None:
-        if self.fps <= 0 or self.step_hz <= 0:
-            raise ValueError(f"fps and step_hz must be > 0, got {self.fps} and {self.step_hz}")
-        if self.width <= 0 or self.height <= 0 or self.channels <= 0:
-            raise ValueError("width, height and channels must be > 0")
+        validation.check_topic("image_topic", self.image_topic)
+        if self.audio_topic:
+            validation.check_topic("audio_topic", self.audio_topic)
+        validation.check_rate("fps", self.fps)
+        validation.check_rate("step_hz", self.step_hz)
+        validation.check_range("width", self.width, 1, validation.MAX_IMAGE_SIDE)
+        validation.check_range("height", self.height, 1, validation.MAX_IMAGE_SIDE)
+        validation.check_range("channels", self.channels, 1, validation.MAX_AUDIO_CHANNELS)
+        validation.check_positive("sample_rate", self.sample_rate, validation.MAX_SAMPLE_RATE)
+        validation.check_name("frame_id", self.frame_id)
         if self.sample_rate % self.step_hz:
             raise ValueError(
                 f"sample_rate {self.sample_rate} is not a whole number of frames per "
                 f"{self.step_hz} Hz step"
             )
+        # Channel c plays tone_hz * (c + 1): the top one must stay below the Nyquist frequency.
+        validation.check_range("tone_hz", self.tone_hz, 0,
+                               self.sample_rate / (2 * self.channels))
 
     @property
     def block_frames(self) -> int:

@@ -24,6 +24,7 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Image
 
+from audio_vla_core import validation
 from audio_vla_core.errors import AudioVlaError
 from audio_vla_core.nodes.scale import READINGS
 from audio_vla_core.ros import diagnostics, qos
@@ -59,8 +60,11 @@ class TcrConfig(TaskConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if self.max_image_rate <= 0 or self.live_period <= 0 or self.diagnostics_period <= 0:
-            raise ValueError("max_image_rate, live_period and diagnostics_period must be > 0")
+        validation.check_topic("image_topic", self.image_topic)
+        validation.check_topic("scale_topic", self.scale_topic)
+        validation.check_positive("max_image_rate", self.max_image_rate, validation.MAX_RATE_HZ)
+        validation.check_period("live_period", self.live_period)
+        validation.check_period("diagnostics_period", self.diagnostics_period)
 
 
 @dataclass

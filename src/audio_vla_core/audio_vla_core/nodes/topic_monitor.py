@@ -16,11 +16,14 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 
+from audio_vla_core import validation
 from audio_vla_core.ros import diagnostics, qos
 from audio_vla_core.ros.message_types import message_class
 from audio_vla_core.ros.params import declare_config
 from audio_vla_core.ros.runtime import node_main
 from audio_vla_core.topic_stats import TopicStats
+
+_MAX_EXPECTED_RATE_HZ = 1e6  # above any topic's real rate; keeps inf and NaN out
 
 
 @dataclass(frozen=True)
@@ -36,13 +39,17 @@ class TopicMonitorConfig:
     def __post_init__(self) -> None:
         if not self.topics:
             raise ValueError("parameter 'topics' lists no topic to monitor")
+        validation.check_topics("topics", self.topics)
+        validation.check_names("topics", self.topics)
         if self.expected_rates and len(self.expected_rates) != len(self.topics):
             raise ValueError(
                 f"'expected_rates' has {len(self.expected_rates)} entries for "
                 f"{len(self.topics)} topics"
             )
-        if self.report_period <= 0:
-            raise ValueError(f"report_period must be > 0, got {self.report_period}")
+        for i, rate in enumerate(self.expected_rates):
+            validation.check_range(f"expected_rates[{i}]", rate, 0, _MAX_EXPECTED_RATE_HZ)
+        validation.check_positive("rate_tolerance", self.rate_tolerance, 1)
+        validation.check_period("report_period", self.report_period)
 
 
 class TopicMonitorNode(Node):

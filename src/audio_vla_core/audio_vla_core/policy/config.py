@@ -2,9 +2,23 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
+from audio_vla_core.validation import (
+    check_names,
+    check_period,
+    check_range,
+    check_rate,
+    check_topic,
+    check_topics,
+)
+
 JOINT_NAMES = ("joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "gripper")
+# The torch devices the node runs the policy on (torch.device fails on others as a RuntimeError
+# far from the parameter).
+_DEVICE = re.compile(r"cpu|mps|cuda(:\d+)?")
+MAX_CPU_THREADS = 1024
 
 
 @dataclass(frozen=True)
@@ -33,9 +47,15 @@ class PolicyConfig:
     def __post_init__(self) -> None:
         if not self.checkpoint:
             raise ValueError("parameter 'checkpoint' is empty: give a checkpoint directory")
-        if self.cpu_threads < 1:
-            raise ValueError("cpu_threads must be >= 1")
-        if self.rate_hz <= 0 or self.replan_every < 1:
-            raise ValueError("rate_hz must be > 0 and replan_every >= 1")
-        if min(self.image_max_age, self.audio_max_age, self.joints_max_age) <= 0:
-            raise ValueError("the *_max_age limits must be > 0")
+        if not _DEVICE.fullmatch(self.device):
+            raise ValueError(f"device must be cpu, cuda, cuda:N or mps, got {self.device!r}")
+        check_range("cpu_threads", self.cpu_threads, 1, MAX_CPU_THREADS)
+        check_rate("rate_hz", self.rate_hz)
+        if self.replan_every < 1:
+            raise ValueError(f"replan_every must be >= 1, got {self.replan_every}")
+        for name in ("image_max_age", "audio_max_age", "joints_max_age"):
+            check_period(name, getattr(self, name))
+        check_topics("camera_topics", self.camera_topics)
+        for name in ("audio_topic", "joint_topic", "chunk_topic"):
+            check_topic(name, getattr(self, name))
+        check_names("joint_names", self.joint_names)

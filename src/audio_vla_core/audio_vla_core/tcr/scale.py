@@ -21,6 +21,7 @@ from typing import Protocol
 
 import serial
 
+from audio_vla_core import validation
 from audio_vla_core.errors import AudioVlaError
 from audio_vla_core.resource import Resource
 from audio_vla_core.tcr.scale_protocol import ScaleFormat, ScaleParseError, get_format
@@ -35,6 +36,8 @@ _READ_RETRY_S = 0.01
 _REJECT_LOG_PERIOD_S = 5.0
 _LINE_END = re.compile(rb"\r\n|\r|\n")
 _OVERLONG = f"no line end in {_MAX_LINE} bytes (wrong baud rate?)"
+_MAX_BAUD = 4_000_000  # the fastest USB-serial adapters
+_MAX_GRAMS = 1e6  # a tonne: beyond any scale's capacity
 
 
 class Log(Protocol):
@@ -78,10 +81,15 @@ class ScaleConfig:
             raise ValueError(f"parity must be one of {', '.join(PARITIES)}, got {self.parity!r}")
         if self.bytesize not in (7, 8) or self.stopbits not in (1, 2) or self.baud <= 0:
             raise ValueError("baud must be > 0, bytesize 7 or 8, stopbits 1 or 2")
-        if self.stable_window <= 0 or self.stable_tolerance_grams < 0:
-            raise ValueError("stable_window must be > 0 and stable_tolerance_grams >= 0")
-        if self.stall_timeout <= _READ_TIMEOUT_S or self.reopen_backoff_max <= 0:
-            raise ValueError("stall_timeout and reopen_backoff_max must be > 0")
+        validation.check_positive("baud", self.baud, _MAX_BAUD)
+        validation.check_period("stable_window", self.stable_window)
+        validation.check_range("stable_tolerance_grams", self.stable_tolerance_grams, 0,
+                               _MAX_GRAMS)
+        validation.check_range("stall_timeout", self.stall_timeout, _READ_TIMEOUT_S,
+                               validation.MAX_SECONDS, low_open=True)
+        validation.check_period("reopen_backoff_max", self.reopen_backoff_max)
+        validation.check_name("frame_id", self.frame_id)
+        validation.check_period("diagnostics_period", self.diagnostics_period)
 
 
 @dataclass(frozen=True)
