@@ -1,9 +1,13 @@
 """Checkpoints: safetensors + JSON round trips, BatchNorm statistics, pickles refused,
-mismatches named, and frozen pretrained weights left to their local files."""
+mismatches named, frozen pretrained weights left to their local files, and damaged files
+reported as one-line CheckpointErrors naming the file."""
 from __future__ import annotations
 
 import dataclasses
 import json
+import shutil
+import struct
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -11,6 +15,7 @@ import torch
 from safetensors.torch import load_file, save_file
 from transformers import Dinov2Config, Dinov2Model, LlamaConfig, LlamaForCausalLM
 
+from audio_vla_core.cli.main import main
 from audio_vla_core.model.audio import ESResNeXtFBSP
 from audio_vla_core.model.checkpoint import (
     WEIGHTS_FILE,
@@ -23,6 +28,7 @@ from audio_vla_core.model.config import ModelConfig, preset
 from audio_vla_core.model.errors import CheckpointError
 from audio_vla_core.model.modeling import AudioVlaModel
 from audio_vla_core.model.observation import collate
+from support.checkpoints import tiny_checkpoint
 
 CPU = torch.device("cpu")
 
@@ -172,3 +178,112 @@ def test_frozen_pretrained_weights_stay_in_their_files(tmp_path: Path, make_mode
     assert any(k.startswith("vision.towers.1.embeddings.") for k in stored)  # built from config
     loaded, _ = load_checkpoint(tmp_path / "ckpt")
     assert torch.equal(_actions(loaded, inputs), _actions(model, inputs))
+
+
+@pytest.fixture(scope="module")
+def sound_checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return tiny_checkpoint(tmp_path_factory.mktemp("sound") / "ckpt")
+
+
+def _truncate(path: Path) -> None:
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+
+
+def _length_prefix(path: Path) -> None:
+    data = path.read_bytes()
+    path.write_bytes(struct.pack("<Q", 2**63) + data[8:])
+
+
+def _header_json(path: Path) -> None:
+    data = bytearray(path.read_bytes())
+    data[9:13] = b"\x00]]]"
+    path.write_bytes(bytes(data))
+
+
+def _offsets(path: Path) -> None:
+    data = path.read_bytes()
+    length = struct.unpack("<Q", data[:8])[0]
+    header = json.loads(data[8:8 + length])
+    name = next(k for k in header if k != "__metadata__")
+    header[name]["data_offsets"][1] += 10**9
+    text = json.dumps(header).encode()
+    path.write_bytes(struct.pack("<Q", len(text)) + text + data[8 + length:])
+
+
+def _json(value) -> Callable[[Path], None]:
+    return lambda path: path.write_text(json.dumps(value))
+
+
+def _model_value(key: str, value) -> Callable[[Path], None]:
+    def change(path: Path) -> None:
+        meta = json.loads(path.read_text())
+        section, _, leaf = key.rpartition(".")
+        target = meta["model"]
+        for part in filter(None, section.split(".")):
+            target = target[part]
+        target[leaf] = value
+        path.write_text(json.dumps(meta))
+    return change
+
+
+@pytest.mark.parametrize(("file", "damage", "message"), [
+    (WEIGHTS_FILE, _truncate, "model.safetensors is a damaged safetensors file "
+                              r"\(SafetensorError: .*incomplete metadata"),
+    (WEIGHTS_FILE, _length_prefix, r"model.safetensors is neither a safetensors file"),
+    (WEIGHTS_FILE, _header_json, r"model.safetensors is a damaged safetensors file"),
+    (WEIGHTS_FILE, _offsets, r"model.safetensors is a damaged safetensors file"),
+    (WEIGHTS_FILE, lambda p: p.write_bytes(b""), r"model.safetensors is empty \(0 bytes\)$"),
+    ("config.json", lambda p: p.write_bytes(b'{"format": "\xff"}'),
+     r"config.json is not UTF-8 text \(byte 12\)$"),
+    ("config.json", lambda p: p.write_text('{"format": '), r"config.json is not valid JSON "
+                                                           r"\(JSONDecodeError: Expecting value"),
+    ("config.json", lambda p: p.write_text("[" * 100_000), r"config.json nests too deeply"),
+    ("config.json", _json([1, 2]), r"config.json is not an Audio-VLA checkpoint config "
+                                   r'\(an object with "format": "audio-vla-checkpoint"\), got'),
+    ("config.json", _json(7), r"config.json is not an Audio-VLA checkpoint config .*, got 7$"),
+    ("config.json", _json({"format": "audio-vla-checkpoint", "version": True}),
+     r"config.json: format version true, this code reads version 1$"),
+    ("config.json", _model_value("llm.hf_config.hidden_size", "4096"),
+     r'config.json: model.llm: hf_config.hidden_size must be an integer, got "4096"$'),
+    ("config.json", _model_value("llm", {}), r"config.json: model.llm: missing keys hf_config, "),
+    ("config.json", _model_value("llm.pretrained", "/nowhere/llama"),
+     r"config.json: cannot build the model it describes \(OSError: "),
+    ("tokenizer/tokenizer_config.json", Path.unlink,
+     r"no tokenizer in .*tokenizer \(expected tokenizer_config.json\)$"),
+    ("tokenizer/tokenizer.json", Path.unlink, r"tokenizer .* is damaged or incomplete "
+                                              r"\(ValueError: Couldn't instantiate"),
+    ("tokenizer/tokenizer.json", lambda p: p.write_bytes(b"\xff" * 9),
+     r"tokenizer .* is damaged or incomplete \(UnicodeDecodeError: "),
+])
+def test_damaged_checkpoints_are_one_line_errors(tmp_path: Path, sound_checkpoint: Path,
+                                                 file: str, damage, message: str) -> None:
+    ckpt = Path(shutil.copytree(sound_checkpoint, tmp_path / "ckpt"))
+    damage(ckpt / file)
+    with pytest.raises(CheckpointError, match=message) as error:
+        load_checkpoint(ckpt)
+    assert "\n" not in str(error.value)
+    assert str(ckpt) in str(error.value)
+
+
+def test_replay_evaluate_reports_a_damaged_checkpoint_in_one_line(
+        tmp_path: Path, sound_checkpoint: Path, capsys) -> None:
+    ckpt = Path(shutil.copytree(sound_checkpoint, tmp_path / "ckpt"))
+    _truncate(ckpt / WEIGHTS_FILE)
+    (tmp_path / "bag").mkdir()
+    code = main(["replay", str(tmp_path / "bag"), "--evaluate", str(ckpt)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.startswith("audio-vla replay: error: ") and "damaged safetensors" in err
+    assert err.count("\n") == 1 and "Traceback" not in err
+
+
+@pytest.mark.parametrize(("device", "message"), [
+    ("gpu", "--device must be cpu, cuda or cuda:N, got 'gpu'"),
+    ("cuda:7", "--device cuda:7: this machine has"),
+])
+def test_replay_evaluate_refuses_a_device_it_lacks(tmp_path: Path, sound_checkpoint: Path,
+                                                   capsys, device: str, message: str) -> None:
+    (tmp_path / "bag").mkdir()
+    code = main(["replay", str(tmp_path / "bag"), "--evaluate", str(sound_checkpoint),
+                 "--device", device])
+    assert code == 2 and message in capsys.readouterr().err

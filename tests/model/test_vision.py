@@ -87,6 +87,6 @@ def test_image_to_pixels_rejects_non_rgb8(image: np.ndarray) -> None:
 def test_patch_size_mismatch_is_a_config_error() -> None:
     from audio_vla_core.errors import ConfigError
 
-    bad = dataclasses.replace(TINY, patch_size=16, image_size=112 * 16 // 14)
+    bad = dataclasses.replace(TINY, towers=TINY.towers[:1], patch_size=16, image_size=128)
     with pytest.raises(ConfigError, match="patch size 14"):
         VisionEncoder(bad)

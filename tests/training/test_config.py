@@ -12,6 +12,7 @@ from audio_vla_core.training.config import (
     config_from_dict,
     load_config,
     parse_assignments,
+    save_config,
 )
 
 CONFIGS = Path(__file__).parents[2] / "configs" / "train"
@@ -27,16 +28,62 @@ def test_yaml_and_overrides(tmp_path):
 
 @pytest.mark.parametrize(("data", "message"), [
     ({"bach_size": 8}, "unknown key 'bach_size' \\(did you mean 'batch_size'\\?\\)"),
-    ({"steps": "many"}, "steps = 'many' is not a valid int"),
-    ({"lr": True}, "lr = True is not a valid float"),
+    ({"steps": "many"}, 'steps must be an integer, got "many"'),
+    ({"steps": 3.0}, "steps must be an integer, got 3.0"),
+    ({"steps": 10**30}, "steps must be <= 9223372036854775807, got 10+$"),
+    ({"lr": True}, "lr must be a finite number, got true"),
+    ({"lr": float("inf")}, "lr must be a finite number, got Infinity"),
+    ({"lr": 0}, "lr must be > 0, got 0"),
+    ({"min_lr": 1.0}, "min_lr 1.0 exceeds lr 0.0001"),
+    ({"weight_decay": float("nan")}, "weight_decay must be a finite number, got NaN"),
+    ({"grad_clip": -1}, "grad_clip must be >= 0, got -1"),
+    ({"val_fraction": 1}, "val_fraction must be < 1, got 1"),
+    ({"lora_rank": 0}, "lora_rank must be >= 1, got 0"),
+    ({"val_samples": "all"}, 'val_samples must be an integer or null, got "all"'),
+    ({"seed": -1}, "seed must be >= 0, got -1"),
+    ({"augment": "yes please"}, 'augment must be true or false, got "yes please"'),
+    ({"device": "gpu"}, "device must be auto, cpu, cuda or cuda:N, got 'gpu'"),
+    ({"data": [["a"]]}, 'data\\[0\\] must be a string, got \\["a"\\]'),
+    ({"data": [""]}, "data\\[0\\] must not be empty"),
+    ({"out": ""}, "out must not be empty"),
     ({"preset": "huge"}, "unknown model preset 'huge'; known: paper, tiny"),
     ({"ablation": "no_vision"}, "unknown ablation 'no_vision'"),
-    ({"pretrained": {"clip": "/x"}}, "unknown component\\(s\\) clip"),
+    ({"pretrained": {"clip": "/x"}}, "pretrained: unknown component\\(s\\) clip"),
+    ({"pretrained": {"llm": 5}},
+     'pretrained must be a mapping of names to strings, got \\{"llm": 5\\}'),
     ({"batch_size": 0}, "batch_size must be >= 1"),
 ])
 def test_mistakes_are_one_clear_error(data, message):
-    with pytest.raises(ConfigError, match=message):
+    with pytest.raises(ConfigError, match="^run.yaml: " + message):
         config_from_dict({"data": ["bags"], **data}, "run.yaml")
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    (b"steps: [1\n", r"^{path}: not valid YAML: while parsing a flow sequence"),
+    (b"steps: " + b"1" * 5000, r"^{path}: not valid YAML: Exceeds the limit"),
+    (b"steps: \xff\xfe\n", r"^{path} is not UTF-8 text \(byte 7\)$"),
+    (b"[" * 1000, r"^{path}: nests too deeply$"),
+    (b"- steps\n", r"^{path}: a train config is a mapping of keys to values$"),
+])
+def test_unreadable_files_are_one_clear_error(tmp_path, text, message):
+    path = tmp_path / "run.yaml"
+    path.write_bytes(text)
+    with pytest.raises(ConfigError, match=message.format(path=path)) as error:
+        load_config(path, {})
+    assert "\n" not in str(error.value)
+
+
+def test_bad_assignments_are_one_clear_error():
+    with pytest.raises(ConfigError, match=r"^--set 'data=\[a': not valid YAML: while parsing"):
+        parse_assignments(["data=[a"])
+    with pytest.raises(ConfigError, match="^command line: steps must be >= 1, got 0"):
+        load_config(None, {"data": "bags", **parse_assignments(["steps=0"])})
+
+
+def test_integers_stand_for_floats_and_survive_a_save(tmp_path):
+    config = config_from_dict({"data": "bags", "lr": 1, "grad_clip": 0}, "x")
+    save_config(config, tmp_path / "saved.yaml")
+    assert load_config(tmp_path / "saved.yaml", {}) == config
 
 
 def test_data_is_required():

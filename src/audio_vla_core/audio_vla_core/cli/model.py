@@ -5,9 +5,9 @@ torch and transformers are imported inside :func:`run`, so the CLI starts fast.
 from __future__ import annotations
 
 import argparse
-import sys
 from typing import TYPE_CHECKING, Any
 
+from audio_vla_core.errors import ConfigError
 from audio_vla_core.model.config import PRESETS, LoraSpec, ModelConfig
 
 if TYPE_CHECKING:
@@ -86,21 +86,13 @@ def _report(config: ModelConfig, summary: ModelSummary) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Print the summary; returns the exit code."""
+    """Print the summary; a bad option is a ConfigError (the CLI's one-line error, exit 2)."""
     if args.language_tokens < 1 or args.batch_size < 1:
-        print("error: --language-tokens and --batch-size must be >= 1", file=sys.stderr)
-        return 2
-    from audio_vla_core.errors import AudioVlaError
+        raise ConfigError("--language-tokens and --batch-size must be >= 1")
     from audio_vla_core.model.config import preset
     from audio_vla_core.model.flops import summarize
 
-    try:
-        config = preset(args.preset, vision_only=args.vision_only,
-                        audio_lora=not args.no_audio_lora)
-        summary = summarize(config, language_tokens=args.language_tokens,
-                            batch_size=args.batch_size)
-    except AudioVlaError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 1
-    _report(config, summary)
+    config = preset(args.preset, vision_only=args.vision_only, audio_lora=not args.no_audio_lora)
+    _report(config, summarize(config, language_tokens=args.language_tokens,
+                              batch_size=args.batch_size))
     return 0

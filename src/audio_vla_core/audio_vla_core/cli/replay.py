@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 import signal
 import threading
 import time
@@ -11,6 +12,7 @@ from pathlib import Path
 from audio_vla_core.errors import ConfigError
 
 SETTLE_S = 0.5
+DEVICE = re.compile(r"cpu|cuda(:\d+)?")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -68,7 +70,7 @@ def run_evaluation(args: argparse.Namespace) -> int:
         raise ConfigError(f"{args.bag} is not a bag folder")
     out = args.out or Path("runs") / "eval" / args.bag.name
     console = Console()
-    policy = Policy.from_checkpoint(args.evaluate, args.device)
+    policy = Policy.from_checkpoint(args.evaluate, _device(args.device))
     with console.status("evaluating") as status:
         result = evaluate(args.bag, policy, batch_size=args.batch_size,
                           progress=lambda i, n: status.update(f"evaluating: step {i} of {n}"))
@@ -91,6 +93,18 @@ def run_evaluation(args: argparse.Namespace) -> int:
                   f"({result.realtime_factor:.1f}x real time); wrote {out}/evaluation.json "
                   f"and {out}/trajectories.png")
     return 0
+
+
+def _device(name: str):
+    """``--device`` as a torch device this machine has."""
+    import torch
+
+    if not DEVICE.fullmatch(name):
+        raise ConfigError(f"--device must be cpu, cuda or cuda:N, got {name!r}")
+    device = torch.device(name)
+    if device.type == "cuda" and (device.index or 0) >= torch.cuda.device_count():
+        raise ConfigError(f"--device {name}: this machine has {torch.cuda.device_count()} GPU(s)")
+    return device
 
 
 def run_replay(args: argparse.Namespace) -> int:

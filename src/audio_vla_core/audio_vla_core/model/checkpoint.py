@@ -13,12 +13,14 @@ import os
 import shutil
 from pathlib import Path
 
+from safetensors import SafetensorError
 from safetensors.torch import save_file
 from transformers import PreTrainedTokenizerBase
 
 from audio_vla_core.errors import ConfigError
 from audio_vla_core.model.config import ModelConfig
-from audio_vla_core.model.errors import CheckpointError
+from audio_vla_core.model.errors import CheckpointError, cause
+from audio_vla_core.model.fields import shown, unknown_keys
 from audio_vla_core.model.modeling import AudioVlaModel
 from audio_vla_core.model.tensorfile import file_kind, match_state, read_tensors, refuse_pickle
 from audio_vla_core.model.tokenizer import load_tokenizer
@@ -56,32 +58,46 @@ def save_checkpoint(model: AudioVlaModel, path: str | Path, *,
 
 
 def _checkpoint_dir(path: Path) -> Path:
-    if path.is_file():
-        if file_kind(path) == "pickle":
-            raise refuse_pickle(path)
-        raise CheckpointError(f"{path} is a file; a checkpoint is a directory with "
-                              f"{CONFIG_FILE} and {WEIGHTS_FILE}")
-    if not path.is_dir():
-        raise CheckpointError(f"no checkpoint at {path}")
-    if not (path / WEIGHTS_FILE).is_file():
-        pickles = sorted(p for p in path.iterdir() if p.suffix in PICKLE_SUFFIXES)
-        if pickles:
-            raise refuse_pickle(pickles[0])
-        raise CheckpointError(f"{path} has no {WEIGHTS_FILE}")
+    try:
+        if path.is_file():
+            if file_kind(path) == "pickle":
+                raise refuse_pickle(path)
+            raise CheckpointError(f"{path} is a file; a checkpoint is a directory with "
+                                  f"{CONFIG_FILE} and {WEIGHTS_FILE}")
+        if not path.is_dir():
+            raise CheckpointError(f"no checkpoint at {path}")
+        if not (path / WEIGHTS_FILE).is_file():
+            pickles = sorted(p for p in path.iterdir() if p.suffix in PICKLE_SUFFIXES)
+            if pickles:
+                raise refuse_pickle(pickles[0])
+            raise CheckpointError(f"{path} has no {WEIGHTS_FILE}")
+    except OSError as e:  # unreadable, or a name too long
+        raise CheckpointError(f"cannot open checkpoint {path}: {e.strerror}") from e
     return path
 
 
 def read_config(path: str | Path) -> ModelConfig:
-    """The model config stored in a checkpoint directory."""
+    """The model config stored in a checkpoint directory; any fault names ``config.json``."""
     config_file = _checkpoint_dir(Path(path)) / CONFIG_FILE
     try:
-        meta = json.loads(config_file.read_text())
-    except (OSError, json.JSONDecodeError) as e:
-        raise CheckpointError(f"cannot read {config_file}: {e}") from e
+        meta = json.loads(config_file.read_bytes().decode("utf-8"))
+    except OSError as e:
+        raise CheckpointError(f"cannot read {config_file}: {e.strerror}") from e
+    except UnicodeDecodeError as e:
+        raise CheckpointError(f"{config_file} is not UTF-8 text (byte {e.start})") from e
+    except RecursionError as e:
+        raise CheckpointError(f"{config_file} nests too deeply to be a config") from e
+    except ValueError as e:  # JSONDecodeError, or an integer past Python's digit limit
+        raise CheckpointError(f"{config_file} is not valid JSON ({cause(e)})") from e
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise CheckpointError(f"{config_file} is not an Audio-VLA checkpoint config")
-    if meta.get("version") != VERSION:
-        raise CheckpointError(f"{config_file}: format version {meta.get('version')}, "
+        raise CheckpointError(f"{config_file} is not an Audio-VLA checkpoint config (an object "
+                              f"with \"format\": \"{FORMAT}\"), got {shown(meta)}")
+    problem = unknown_keys(meta, ["format", "version", "model"])
+    if problem:
+        raise CheckpointError(f"{config_file}: {problem}")
+    version = meta.get("version")
+    if not isinstance(version, int) or isinstance(version, bool) or version != VERSION:
+        raise CheckpointError(f"{config_file}: format version {shown(version)}, "
                               f"this code reads version {VERSION}")
     try:
         return ModelConfig.from_dict(meta.get("model"))
@@ -101,14 +117,25 @@ def load_weights(model: AudioVlaModel, path: str | Path) -> None:
     model.load_state_dict(tensors, strict=False)
 
 
+def _build_model(config: ModelConfig, source: Path) -> AudioVlaModel:
+    """The model ``config`` (read from ``source``) describes, or a CheckpointError saying why
+    it cannot be built: too large to allocate, or a ``pretrained`` path that does not load."""
+    try:
+        return AudioVlaModel(config)
+    except (OSError, RuntimeError, ValueError, MemoryError, SafetensorError) as e:
+        raise CheckpointError(f"{source}: cannot build the model it describes "
+                              f"({cause(e)})") from e
+
+
 def load_checkpoint(path: str | Path) -> tuple[AudioVlaModel, PreTrainedTokenizerBase]:
     """The model (pretrained parts from the paths in its config) and its tokenizer."""
     path = Path(path)
     config = read_config(path)
-    model = AudioVlaModel(config)
-    load_weights(model, path)
     tokenizer_dir = path / TOKENIZER_DIR
     source = tokenizer_dir if tokenizer_dir.is_dir() else config.llm.tokenizer_path
     if source is None:
         raise CheckpointError(f"{path} has no {TOKENIZER_DIR}/ and its config names none")
-    return model, load_tokenizer(source)
+    tokenizer = load_tokenizer(source)
+    model = _build_model(config, path / CONFIG_FILE)
+    load_weights(model, path)
+    return model, tokenizer

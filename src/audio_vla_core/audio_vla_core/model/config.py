@@ -2,16 +2,32 @@
 
 Every module of the model takes one of these as its only constructor argument. A component
 whose ``pretrained`` is a local directory (or file, for the audio head) is loaded from there;
-otherwise it is built from ``hf_config`` with random weights (tests, ``model info``).
+otherwise it is built from ``hf_config`` with random weights (tests, ``model info``). Every
+value is checked on construction (types, ranges, and the constraints between fields that the
+model's modules rely on), so a bad ``config.json`` fails here, naming the key.
 """
 from __future__ import annotations
 
 import dataclasses
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, get_args, get_origin, get_type_hints
+from typing import Any
 
 from audio_vla_core.errors import ConfigError
+from audio_vla_core.model.fields import (
+    COUNT,
+    FRACTION,
+    MAX_INT,
+    POSITIVE,
+    SIZE,
+    Bounds,
+    Checked,
+    bounded,
+    check_value,
+    from_data,
+    unknown_keys,
+)
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
@@ -20,26 +36,93 @@ SIGLIP_STD = (0.5, 0.5, 0.5)
 
 
 @dataclass(frozen=True)
-class LoraSpec:
+class HfKey:
+    """A transformers config key a component takes; ``required`` ones set its size."""
+
+    tp: type
+    bounds: Bounds
+    required: bool = False
+
+
+_SIZE_KEY = HfKey(int, SIZE, required=True)
+_VIT_KEYS = {
+    "hidden_size": _SIZE_KEY, "num_hidden_layers": _SIZE_KEY, "num_attention_heads": _SIZE_KEY,
+    "patch_size": _SIZE_KEY, "image_size": HfKey(int, SIZE),
+    "layer_norm_eps": HfKey(float, POSITIVE),
+}
+# The keys of ``hf_config`` per component. Without the required ones (and without a
+# ``pretrained`` path) transformers would quietly build its default model: a 7 B Llama-2 or a
+# ViT-B. Any other key is refused, so a typo is never passed on and ignored.
+HF_KEYS: dict[str, dict[str, HfKey]] = {
+    "llama": {
+        "hidden_size": _SIZE_KEY, "intermediate_size": _SIZE_KEY, "num_hidden_layers": _SIZE_KEY,
+        "num_attention_heads": _SIZE_KEY, "vocab_size": _SIZE_KEY,
+        "num_key_value_heads": HfKey(int, SIZE), "max_position_embeddings": HfKey(int, SIZE),
+        "rms_norm_eps": HfKey(float, POSITIVE), "rope_theta": HfKey(float, POSITIVE),
+        "bos_token_id": HfKey(int, COUNT), "eos_token_id": HfKey(int, COUNT),
+    },
+    "dinov2": {**_VIT_KEYS, "mlp_ratio": HfKey(int, SIZE),
+               "layerscale_value": HfKey(float, POSITIVE)},
+    # SigLIP does not interpolate its position embeddings: image_size must be the input's.
+    "siglip": {**_VIT_KEYS, "intermediate_size": _SIZE_KEY, "image_size": _SIZE_KEY},
+}
+TOWER_FAMILIES = ("dinov2", "siglip")
+
+
+def _checked_hf_config(component: str, hf_config: dict[str, Any],
+                      pretrained: str | None) -> dict[str, Any]:
+    """``hf_config`` checked against :data:`HF_KEYS`, with integers given for floats as floats
+    (transformers' configs refuse an int where they declare a float)."""
+    keys = HF_KEYS[component]
+    problem = unknown_keys(hf_config, list(keys))
+    if problem:
+        raise ConfigError(f"hf_config of {component}: {problem}")
+    missing = [k for k, key in keys.items() if key.required and k not in hf_config]
+    if missing and pretrained is None:
+        raise ConfigError(f"hf_config of {component} lacks {', '.join(missing)}: the model's "
+                          "sizes are needed unless pretrained names a local model")
+    for name, value in hf_config.items():
+        check_value(f"hf_config.{name}", keys[name].tp, value, keys[name].bounds)
+    values = {k: float(v) if keys[k].tp is float else v for k, v in hf_config.items()}
+    hidden, heads = values.get("hidden_size"), values.get("num_attention_heads")
+    if hidden and heads and hidden % heads:
+        raise ConfigError(f"hf_config.hidden_size {hidden} is not a multiple of "
+                          f"num_attention_heads {heads}")
+    return values
+
+
+def _optional_text(**values: str | None) -> None:
+    for name, value in values.items():
+        if value is not None and not value.strip():
+            raise ConfigError(f"{name} must not be empty (null: none)")
+
+
+@dataclass(frozen=True)
+class LoraSpec(Checked):
     """LoRA adapters (peft) on one component: rank, scaling and the sub-modules they wrap.
 
     ``target_modules`` is peft's: ``"all-linear"``, a regex, or module-name suffixes.
     """
 
-    r: int = 32
-    alpha: int = 16
-    dropout: float = 0.0
+    r: int = bounded(SIZE, 32)
+    alpha: int = bounded(SIZE, 16)
+    dropout: float = bounded(FRACTION, 0.0)
     target_modules: tuple[str, ...] | str = "all-linear"
 
-    def __post_init__(self) -> None:
-        if self.r < 1:
-            raise ConfigError(f"LoRA rank must be >= 1, got {self.r}")
-        if not 0.0 <= self.dropout < 1.0:
-            raise ConfigError(f"LoRA dropout must be in [0, 1), got {self.dropout}")
+    def check(self) -> None:
+        targets = self.target_modules
+        if isinstance(targets, tuple):
+            if not targets or not all(t.strip() for t in targets):
+                raise ConfigError("target_modules must list one or more module names")
+        elif targets != "all-linear":
+            try:
+                re.compile(targets)
+            except (re.error, RecursionError, OverflowError) as e:
+                raise ConfigError(f"target_modules {targets!r} is not a valid regex: {e}") from e
 
 
 @dataclass(frozen=True)
-class TowerConfig:
+class TowerConfig(Checked):
     """One vision tower (a transformers ViT family) and which of its layers feeds the projector.
 
     ``feature_layer`` counts from the end like a Python index: -2 uses the output of the
@@ -50,32 +133,50 @@ class TowerConfig:
     family: str
     hf_config: dict[str, Any] = field(default_factory=dict)
     pretrained: str | None = None
-    feature_layer: int = -2
+    feature_layer: int = bounded(Bounds(-MAX_INT, -1), -2)
     mean: tuple[float, float, float] = SIGLIP_MEAN
-    std: tuple[float, float, float] = SIGLIP_STD
+    std: tuple[float, float, float] = bounded(POSITIVE, SIGLIP_STD)
 
-    def __post_init__(self) -> None:
-        if self.feature_layer >= 0:
-            raise ConfigError(f"tower {self.family}: feature_layer counts from the end (-1, -2)")
+    def check(self) -> None:
+        if self.family not in TOWER_FAMILIES:
+            raise ConfigError(f"unknown vision tower family {self.family!r}; "
+                              f"known: {', '.join(TOWER_FAMILIES)}")
+        _optional_text(pretrained=self.pretrained)
+        hf = _checked_hf_config(self.family, self.hf_config, self.pretrained)
+        object.__setattr__(self, "hf_config", hf)
+        layers = hf.get("num_hidden_layers")
+        if layers is not None and self.pretrained is None and -self.feature_layer > layers:
+            raise ConfigError(f"feature_layer {self.feature_layer} is deeper than the "
+                              f"{layers} blocks of hf_config.num_hidden_layers")
+        image, patch = hf.get("image_size"), hf.get("patch_size")
+        if image is not None and patch is not None and image < patch:
+            raise ConfigError(f"hf_config.image_size {image} is smaller than one patch ({patch})")
 
 
 @dataclass(frozen=True)
-class VisionConfig:
+class VisionConfig(Checked):
     """The cameras, the image size all towers see, and the towers (features concatenated)."""
 
     towers: tuple[TowerConfig, ...]
     cameras: tuple[str, ...] = ("third_person", "wrist")
-    image_size: int = 224
-    patch_size: int = 14
+    image_size: int = bounded(SIZE, 224)
+    patch_size: int = bounded(SIZE, 14)
     lora: LoraSpec | None = LoraSpec()
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         if not self.towers or not self.cameras:
-            raise ConfigError("vision needs at least one tower and one camera")
+            raise ConfigError("towers and cameras must not be empty")
+        if not all(c.strip() for c in self.cameras) or len(set(self.cameras)) < len(self.cameras):
+            raise ConfigError(f"cameras must be distinct non-empty names, got {list(self.cameras)}")
         if self.image_size % self.patch_size:
             raise ConfigError(
                 f"image_size {self.image_size} is not a multiple of patch_size {self.patch_size}"
             )
+        for i, tower in enumerate(self.towers):
+            image = tower.hf_config.get("image_size")
+            if tower.family == "siglip" and tower.pretrained is None and image != self.image_size:
+                raise ConfigError(f"towers[{i}].hf_config.image_size {image} is not image_size "
+                                  f"{self.image_size} (SigLIP's position embeddings are fixed)")
 
     @property
     def tokens_per_image(self) -> int:
@@ -83,31 +184,32 @@ class VisionConfig:
 
 
 @dataclass(frozen=True)
-class AudioHeadConfig:
+class AudioHeadConfig(Checked):
     """AudioCLIP's ESResNeXt-FBSP audio head. The defaults are AudioCLIP's own architecture.
 
     ``hop_length``/``win_length`` only change the framing, not the weights, so a pretrained
-    head can run with Audio-VLA's shorter window (1024) and hop (256).
+    head can run with Audio-VLA's shorter window (1024) and hop (256). ``n_fft`` >= 4 gives
+    the three frequency bands the trunk's input channels are at least one bin each.
     """
 
-    n_fft: int = 2048
-    hop_length: int = 561
-    win_length: int = 1654
+    n_fft: int = bounded(Bounds(4, MAX_INT), 2048)
+    hop_length: int = bounded(SIZE, 561)
+    win_length: int = bounded(SIZE, 1654)
     normalized: bool = True
-    stem_width: int = 64
-    blocks: tuple[int, int, int, int] = (3, 4, 6, 3)
-    planes: tuple[int, int, int, int] = (64, 128, 256, 512)
-    groups: int = 32
-    width_per_group: int = 4
-    embed_dim: int = 1024
+    stem_width: int = bounded(SIZE, 64)
+    blocks: tuple[int, int, int, int] = bounded(SIZE, (3, 4, 6, 3))
+    planes: tuple[int, int, int, int] = bounded(SIZE, (64, 128, 256, 512))
+    groups: int = bounded(SIZE, 32)
+    width_per_group: int = bounded(SIZE, 4)
+    embed_dim: int = bounded(SIZE, 1024)
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         if self.win_length > self.n_fft:
             raise ConfigError(f"win_length {self.win_length} exceeds n_fft {self.n_fft}")
-        if self.hop_length < 1:
-            raise ConfigError(f"hop_length must be >= 1, got {self.hop_length}")
-        if len(self.blocks) != 4 or len(self.planes) != 4:
-            raise ConfigError("the ResNeXt trunk has exactly four stages (blocks, planes)")
+        narrow = [p for p in self.planes if p * self.width_per_group < 64]
+        if narrow:
+            raise ConfigError(f"planes {narrow[0]} x width_per_group {self.width_per_group} is "
+                              "under 64: the stage's grouped convolution would have no channels")
 
     @property
     def bins(self) -> int:
@@ -116,19 +218,18 @@ class AudioHeadConfig:
 
 
 @dataclass(frozen=True)
-class AudioConfig:
+class AudioConfig(Checked):
     """Contact audio: a chunk of ``samples`` per channel per control step, one token per channel."""
 
     head: AudioHeadConfig = AudioHeadConfig(hop_length=256, win_length=1024)
-    channels: int = 2
-    samples: int = 1764
-    sample_rate: int = 44100
+    channels: int = bounded(SIZE, 2)
+    samples: int = bounded(SIZE, 1764)
+    sample_rate: int = bounded(SIZE, 44100)
     pretrained: str | None = None
     lora: LoraSpec = LoraSpec(target_modules=("conv1", "conv2", "conv3", "fc"))
 
-    def __post_init__(self) -> None:
-        if self.channels < 1 or self.samples < 1:
-            raise ConfigError("audio needs at least one channel and one sample per step")
+    def check(self) -> None:
+        _optional_text(pretrained=self.pretrained)
         if self.lora.r % self.head.groups:
             raise ConfigError(
                 f"audio LoRA rank {self.lora.r} must be a multiple of the trunk's groups "
@@ -137,7 +238,7 @@ class AudioConfig:
 
 
 @dataclass(frozen=True)
-class LlmConfig:
+class LlmConfig(Checked):
     """The Llama backbone, its tokenizer and the prompt the instruction is wrapped in.
 
     ``tokenizer`` defaults to the ``pretrained`` directory. ``train_base`` trains the
@@ -150,12 +251,32 @@ class LlmConfig:
     tokenizer: str | None = None
     lora: LoraSpec | None = LoraSpec()
     train_base: bool = False
-    max_language_tokens: int = 64
+    max_language_tokens: int = bounded(SIZE, 64)
     prompt: str = "In: What action should the robot take to {instruction}?\nOut:"
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
+        _optional_text(pretrained=self.pretrained, tokenizer=self.tokenizer)
         if "{instruction}" not in self.prompt:
-            raise ConfigError("llm.prompt must contain '{instruction}'")
+            raise ConfigError("prompt must contain '{instruction}'")
+        try:
+            self.prompt.format(instruction="")
+        except (KeyError, IndexError, ValueError) as e:
+            raise ConfigError(f"prompt {self.prompt!r} has braces other than {{instruction}} "
+                              f"(double them to keep one): {e}") from e
+        hf = _checked_hf_config("llama", self.hf_config, self.pretrained)
+        object.__setattr__(self, "hf_config", hf)
+        heads = hf.get("num_attention_heads")
+        kv_heads = hf.get("num_key_value_heads", heads)
+        if heads and kv_heads and heads % kv_heads:
+            raise ConfigError(f"hf_config.num_attention_heads {heads} is not a multiple of "
+                              f"num_key_value_heads {kv_heads}")
+        if heads and hf.get("hidden_size", 0) // heads % 2:
+            raise ConfigError(f"hf_config: hidden_size / num_attention_heads = "
+                              f"{hf['hidden_size'] // heads} must be even (rotary embeddings)")
+        vocab = hf.get("vocab_size")
+        for key in ("bos_token_id", "eos_token_id"):
+            if vocab is not None and hf.get(key, 0) >= vocab:
+                raise ConfigError(f"hf_config.{key} {hf[key]} is outside vocab_size {vocab}")
 
     @property
     def tokenizer_path(self) -> str | None:
@@ -163,7 +284,7 @@ class LlmConfig:
 
 
 @dataclass(frozen=True)
-class ModelConfig:
+class ModelConfig(Checked):
     """The whole Audio-VLA policy.
 
     ``vision_only`` and ``audio_lora=False`` are the paper's two ablations: no audio tokens at
@@ -174,16 +295,15 @@ class ModelConfig:
     vision: VisionConfig
     audio: AudioConfig
     llm: LlmConfig
-    proprio_dim: int = 7
-    action_dim: int = 7
-    chunk_size: int = 25
+    proprio_dim: int = bounded(SIZE, 7)
+    action_dim: int = bounded(SIZE, 7)
+    chunk_size: int = bounded(SIZE, 25)
     vision_only: bool = False
     audio_lora: bool = True
 
-    def __post_init__(self) -> None:
-        for key in ("proprio_dim", "action_dim", "chunk_size"):
-            if getattr(self, key) < 1:
-                raise ConfigError(f"{key} must be >= 1, got {getattr(self, key)}")
+    def check(self) -> None:
+        if not self.name.strip():
+            raise ConfigError("name must not be empty")
 
     @property
     def action_tokens(self) -> int:
@@ -204,33 +324,9 @@ class ModelConfig:
 
     @classmethod
     def from_dict(cls, data: Any) -> ModelConfig:
-        """Strict inverse of :meth:`to_dict`: unknown or missing keys are a ConfigError."""
-        return _build(cls, data, "model")
-
-
-def _build(cls: type, data: Any, where: str) -> Any:
-    if not isinstance(data, dict):
-        raise ConfigError(f"{where}: expected an object, got {type(data).__name__}")
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - names)
-    if unknown:
-        raise ConfigError(f"{where}: unknown key(s) {', '.join(unknown)}")
-    hints = get_type_hints(cls)
-    kwargs = {key: _convert(hints[key], value, f"{where}.{key}") for key, value in data.items()}
-    try:
-        return cls(**kwargs)
-    except TypeError as e:
-        raise ConfigError(f"{where}: {e}") from e
-
-
-def _convert(tp: Any, value: Any, where: str) -> Any:
-    for candidate in (tp, *get_args(tp)):
-        if dataclasses.is_dataclass(candidate) and isinstance(value, dict):
-            return _build(candidate, value, where)
-        if get_origin(candidate) is tuple and isinstance(value, list):
-            inner = get_args(candidate)[0]
-            return tuple(_convert(inner, v, f"{where}[{i}]") for i, v in enumerate(value))
-    return value
+        """Strict inverse of :meth:`to_dict`: every key must be there, with a value of its
+        type and range; anything else is a ConfigError naming the key's path."""
+        return from_data(cls, data, "model", complete=True)
 
 
 def _paper() -> ModelConfig:

@@ -6,15 +6,15 @@ parses it: safetensors is read as such; a torch pickle is refused unless the cal
 """
 from __future__ import annotations
 
-import pickle
 import struct
 from collections.abc import Mapping
 from pathlib import Path
 
 import torch
+from safetensors import SafetensorError
 from safetensors.torch import load_file
 
-from audio_vla_core.model.errors import CheckpointError
+from audio_vla_core.model.errors import CheckpointError, cause
 
 _ZIP_MAGIC = b"PK\x03\x04"
 _PICKLE_PROTOCOL = 0x80
@@ -22,13 +22,18 @@ _LISTED = 8
 
 
 def file_kind(path: Path) -> str:
-    """``"safetensors"``, ``"pickle"`` (torch.save, zip or legacy) or ``"unknown"``.
+    """``"safetensors"``, ``"pickle"`` (torch.save, zip or legacy), ``"empty"`` or ``"unknown"``.
 
     safetensors starts with its JSON header's length (8 bytes, little-endian) and then ``{``.
     """
-    with path.open("rb") as f:
-        head = f.read(9)
-    size = path.stat().st_size
+    try:
+        with path.open("rb") as f:
+            head = f.read(9)
+        size = path.stat().st_size
+    except OSError as e:
+        raise CheckpointError(f"cannot read {path}: {e.strerror}") from e
+    if not size:
+        return "empty"
     if len(head) == 9 and head[8:9] == b"{" and 0 < struct.unpack("<Q", head[:8])[0] <= size - 8:
         return "safetensors"
     if head[:4] == _ZIP_MAGIC or (len(head) > 1 and head[0] == _PICKLE_PROTOCOL):
@@ -47,19 +52,29 @@ def refuse_pickle(path: Path) -> CheckpointError:
 def read_tensors(path: str | Path, *, allow_torch_pickle: bool = False) -> dict[str, torch.Tensor]:
     """All tensors of a safetensors file, or of a torch file loaded with ``weights_only=True``."""
     path = Path(path)
-    if not path.is_file():
+    try:
+        is_file = path.is_file()
+    except OSError as e:  # a name too long, say
+        raise CheckpointError(f"cannot read {path}: {e.strerror}") from e
+    if not is_file:
         raise CheckpointError(f"no such checkpoint file: {path}")
     kind = file_kind(path)
     if kind == "safetensors":
-        return load_file(path)
+        try:
+            return load_file(path)
+        except (SafetensorError, OSError) as e:
+            raise CheckpointError(f"{path} is a damaged safetensors file ({cause(e)})") from e
+    if kind == "empty":
+        raise CheckpointError(f"{path} is empty (0 bytes)")
     if kind != "pickle":
-        raise CheckpointError(f"{path} is neither a safetensors nor a torch file")
+        raise CheckpointError(f"{path} is neither a safetensors file (an 8-byte header length "
+                              "that fits the file, then a JSON header) nor a torch file")
     if not allow_torch_pickle:
         raise refuse_pickle(path)
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
-    except (pickle.UnpicklingError, RuntimeError, EOFError) as e:
-        raise CheckpointError(f"{path} is not a plain tensor dictionary: {e}") from e
+    except Exception as e:  # a damaged file fails anywhere in torch's unpickler, as anything
+        raise CheckpointError(f"{path} is not a plain tensor dictionary ({cause(e)})") from e
     if not isinstance(state, Mapping) or not all(
         isinstance(k, str) and isinstance(v, torch.Tensor) for k, v in state.items()
     ):

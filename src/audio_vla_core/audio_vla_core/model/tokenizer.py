@@ -9,16 +9,23 @@ import torch
 from transformers import AutoTokenizer, PreTrainedTokenizerBase
 
 from audio_vla_core.model.config import LlmConfig
-from audio_vla_core.model.errors import ModelError, ObservationError
+from audio_vla_core.model.errors import CheckpointError, ObservationError, cause
 
 log = logging.getLogger(__name__)
 
 
 def load_tokenizer(path: str | Path) -> PreTrainedTokenizerBase:
     """A tokenizer saved with ``save_pretrained`` (tokenizer.json etc.); never downloads."""
-    if not Path(path, "tokenizer_config.json").is_file():
-        raise ModelError(f"no tokenizer in {path} (expected tokenizer_config.json)")
-    return AutoTokenizer.from_pretrained(str(path), local_files_only=True)
+    try:
+        found = Path(path, "tokenizer_config.json").is_file()
+    except OSError as e:
+        raise CheckpointError(f"cannot read tokenizer {path}: {e.strerror}") from e
+    if not found:
+        raise CheckpointError(f"no tokenizer in {path} (expected tokenizer_config.json)")
+    try:
+        return AutoTokenizer.from_pretrained(str(path), local_files_only=True)
+    except Exception as e:  # the tokenizers library raises a bare Exception for a damaged file
+        raise CheckpointError(f"tokenizer {path} is damaged or incomplete ({cause(e)})") from e
 
 
 def encode_instructions(tokenizer: PreTrainedTokenizerBase, instructions: Sequence[str],

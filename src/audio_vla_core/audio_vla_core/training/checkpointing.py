@@ -15,12 +15,14 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from safetensors.torch import load_file, save_file
+from safetensors.torch import save_file
 from transformers import PreTrainedTokenizerBase
 
 from audio_vla_core.errors import ConfigError
 from audio_vla_core.model.checkpoint import save_checkpoint
+from audio_vla_core.model.errors import CheckpointError, cause
 from audio_vla_core.model.modeling import AudioVlaModel
+from audio_vla_core.model.tensorfile import read_tensors
 
 TRAINER_TENSORS = "trainer.safetensors"
 TRAINER_STATE = "trainer.json"
@@ -59,17 +61,34 @@ def save(out: Path, step: int, model: AudioVlaModel, tokenizer: PreTrainedTokeni
     return path
 
 
+def _trainer_state(path: Path) -> dict[str, Any]:
+    """``trainer.json``, with the types :func:`load` relies on checked."""
+    try:
+        meta = json.loads(path.read_bytes().decode("utf-8"))
+    except (OSError, ValueError, RecursionError) as e:
+        raise CheckpointError(f"cannot read {path} ({cause(e)})") from e
+    shape = {"step": int, "param_groups": list, "parameters": list}
+    if not isinstance(meta, dict) or not all(isinstance(meta.get(k), t) for k, t in shape.items()):
+        raise CheckpointError(f"{path} is damaged: expected an object with an integer step and "
+                              "lists param_groups and parameters")
+    if not all(isinstance(g, dict) for g in meta["param_groups"]):
+        raise CheckpointError(f"{path} is damaged: param_groups must be objects")
+    return meta
+
+
 def load(path: Path, names: list[str]) -> TrainerState:
     """The trainer state saved in ``path``, for an optimiser over parameters ``names``."""
-    meta = json.loads((path / TRAINER_STATE).read_text())
+    meta = _trainer_state(path / TRAINER_STATE)
     if meta["parameters"] != names:
         raise ConfigError(f"{path} was trained with other parameters than this config trains "
                           f"({len(meta['parameters'])} vs {len(names)}); resume with its config")
-    tensors = load_file(path / TRAINER_TENSORS)
+    tensors = read_tensors(path / TRAINER_TENSORS)
     position = {name: i for i, name in enumerate(names)}
     slots: dict[int, dict[str, torch.Tensor]] = {}
     for key, value in tensors.items():
         name, _, slot = key.rpartition("/")
+        if name not in position:
+            raise CheckpointError(f"{path / TRAINER_TENSORS}: {key} is no trained parameter's")
         slots.setdefault(position[name], {})[slot] = value
     groups = [{**g, "params": list(range(len(names)))} for g in meta["param_groups"]]
     return TrainerState(meta["step"], {"state": slots, "param_groups": groups})

@@ -1,23 +1,34 @@
 """The training config: one frozen dataclass, read from YAML strictly, plus the model it builds.
 
 Unknown keys are errors naming the file and the closest known key, so a typo never silently
-trains with a default. Values given on the command line (``--set key=value``) are parsed as
-YAML scalars and checked the same way.
+trains with a default; every value's type and range is checked (an integer is a fine float,
+bool is no integer, NaN and infinities are refused). Values given on the command line
+(``--set key=value``) are parsed as YAML scalars and checked the same way.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import difflib
-from collections.abc import Callable, Mapping
+import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, get_args, get_origin, get_type_hints
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from audio_vla_core.errors import ConfigError
 from audio_vla_core.model.config import PRESETS
+from audio_vla_core.model.fields import (
+    COUNT,
+    FRACTION,
+    NON_NEGATIVE,
+    POSITIVE,
+    SIZE,
+    Checked,
+    bounded,
+    from_data,
+)
 
 if TYPE_CHECKING:
     from audio_vla_core.model.config import ModelConfig
@@ -34,8 +45,11 @@ CONFIG_FILE = "train_config.yaml"  # a run directory's copy of its config
 RUNTIME_KEYS = frozenset({"out", "device", "num_workers", "index_cache"})
 
 
+DEVICE = re.compile(r"auto|cpu|cuda(:\d+)?")
+
+
 @dataclass(frozen=True)
-class TrainConfig:
+class TrainConfig(Checked):
     """Everything a run depends on; saved as ``train_config.yaml`` in the run directory.
 
     ``batch_size`` is the global batch, split evenly over DDP processes. ``pretrained`` maps
@@ -49,40 +63,42 @@ class TrainConfig:
     data: tuple[str, ...] = ()
     out: str = "runs/train"
     preset: str = "tiny"
-    steps: int = 50_000
-    batch_size: int = 8
-    lr: float = 1e-4
-    min_lr: float = 0.0
-    warmup_steps: int = 0
-    weight_decay: float = 0.0
-    grad_clip: float = 1.0
-    lora_rank: int | None = None
+    steps: int = bounded(SIZE, 50_000)
+    batch_size: int = bounded(SIZE, 8)
+    lr: float = bounded(POSITIVE, 1e-4)
+    min_lr: float = bounded(NON_NEGATIVE, 0.0)
+    warmup_steps: int = bounded(COUNT, 0)
+    weight_decay: float = bounded(NON_NEGATIVE, 0.0)
+    grad_clip: float = bounded(NON_NEGATIVE, 1.0)
+    lora_rank: int | None = bounded(SIZE, None)
     train_backbone: bool = False
     ablation: str = "none"
-    seed: int = 0
-    val_fraction: float = 0.1
-    val_every: int = 1000
-    val_samples: int | None = None
-    save_every: int = 5000
-    log_every: int = 10
+    seed: int = bounded(COUNT, 0)
+    val_fraction: float = bounded(FRACTION, 0.1)
+    val_every: int = bounded(COUNT, 1000)
+    val_samples: int | None = bounded(SIZE, None)
+    save_every: int = bounded(COUNT, 5000)
+    log_every: int = bounded(SIZE, 10)
     augment: bool = True
-    num_workers: int = 2
+    num_workers: int = bounded(COUNT, 2)
     device: str = "auto"
     tokenizer: str | None = None
     pretrained: dict[str, str] = field(default_factory=dict)
     index_cache: str | None = "~/.cache/audio-vla/index"
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         if not self.data:
             raise ConfigError("training needs data: one or more bag globs")
-        for key in ("steps", "batch_size", "log_every"):
-            if getattr(self, key) < 1:
-                raise ConfigError(f"{key} must be >= 1, got {getattr(self, key)}")
-        for key in ("val_every", "save_every", "warmup_steps", "num_workers"):
-            if getattr(self, key) < 0:
-                raise ConfigError(f"{key} must be >= 0, got {getattr(self, key)}")
-        if not 0.0 < self.lr or not 0.0 <= self.min_lr <= self.lr:
-            raise ConfigError(f"need 0 < lr and 0 <= min_lr <= lr, got {self.lr}, {self.min_lr}")
+        texts = {"out": self.out, "tokenizer": self.tokenizer, "index_cache": self.index_cache,
+                 **{f"data[{i}]": d for i, d in enumerate(self.data)},
+                 **{f"pretrained.{k}": v for k, v in self.pretrained.items()}}
+        empty = [key for key, text in texts.items() if text is not None and not text.strip()]
+        if empty:
+            raise ConfigError(f"{empty[0]} must not be empty")
+        if self.min_lr > self.lr:
+            raise ConfigError(f"min_lr {self.min_lr} exceeds lr {self.lr}")
+        if not DEVICE.fullmatch(self.device):
+            raise ConfigError(f"device must be auto, cpu, cuda or cuda:N, got {self.device!r}")
         if self.preset not in PRESETS:
             raise ConfigError(f"unknown model preset {self.preset!r}; known: {', '.join(PRESETS)}")
         if self.ablation not in ABLATIONS:
@@ -144,50 +160,21 @@ def _with_pretrained(config: ModelConfig, paths: Mapping[str, str]) -> ModelConf
     )
 
 
-def _is_int(v: Any) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-# field type -> check of a YAML value for it
-_SCALARS: dict[type, Callable[[Any], bool]] = {
-    int: _is_int,
-    float: lambda v: _is_int(v) or isinstance(v, float),
-    bool: lambda v: isinstance(v, bool),
-    str: lambda v: isinstance(v, str),
-    type(None): lambda v: v is None,
-}
-
-
-def _coerce(key: str, tp: Any, value: Any, where: str) -> Any:
-    """``value`` checked against the field type; a list becomes a tuple, an int a float."""
-    origin = get_origin(tp)
-    if origin is tuple:
-        items = [value] if isinstance(value, str) else value
-        if isinstance(items, list | tuple) and all(isinstance(v, str) for v in items):
-            return tuple(items)
-    elif origin is dict:
-        if isinstance(value, dict) and all(isinstance(v, str) for v in value.values()):
-            return {str(k): v for k, v in value.items()}
-    else:
-        for option in get_args(tp) or (tp,):
-            if _SCALARS[option](value):
-                return float(value) if option is float else value
-    expected = str(tp).replace("NoneType", "null").replace("<class '", "").replace("'>", "")
-    raise ConfigError(f"{where}: {key} = {value!r} is not a valid {expected}")
-
-
 def config_from_dict(data: Mapping[str, Any], where: str) -> TrainConfig:
-    """A :class:`TrainConfig` from a mapping; unknown keys name the closest known one."""
-    hints = get_type_hints(TrainConfig)
-    known = [f.name for f in dataclasses.fields(TrainConfig)]
-    values = {}
-    for key, value in data.items():
-        if key not in hints:
-            close = difflib.get_close_matches(str(key), known, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ConfigError(f"{where}: unknown key {key!r}{hint}")
-        values[key] = _coerce(str(key), hints[key], value, where)
-    return TrainConfig(**values)
+    """A :class:`TrainConfig` from a mapping; unknown keys name the closest known one, and
+    every error starts with ``where`` (the file, or "command line")."""
+    if isinstance(data.get("data"), str):
+        data = {**data, "data": [data["data"]]}  # one glob needs no list
+    return from_data(TrainConfig, data, where, complete=False)
+
+
+def _yaml(text: str, where: str) -> Any:
+    try:
+        return yaml.safe_load(text)
+    except RecursionError as e:
+        raise ConfigError(f"{where}: nests too deeply") from e
+    except (yaml.YAMLError, ValueError) as e:  # ValueError: an integer past Python's digit limit
+        raise ConfigError(f"{where}: not valid YAML: {' '.join(str(e).split())}") from e
 
 
 def parse_assignments(assignments: list[str]) -> dict[str, Any]:
@@ -197,10 +184,7 @@ def parse_assignments(assignments: list[str]) -> dict[str, Any]:
         key, sep, text = item.partition("=")
         if not sep or not key:
             raise ConfigError(f"--set {item!r}: expected KEY=VALUE")
-        try:
-            values[key.strip()] = yaml.safe_load(text)
-        except yaml.YAMLError as e:
-            raise ConfigError(f"--set {item!r}: {e}") from e
+        values[key.strip()] = _yaml(text, f"--set {item!r}")
     return values
 
 
@@ -210,9 +194,12 @@ def load_config(path: Path | None, overrides: Mapping[str, Any]) -> TrainConfig:
     where = "command line"
     if path is not None:
         try:
-            loaded = yaml.safe_load(path.read_text())
-        except (OSError, yaml.YAMLError) as e:
-            raise ConfigError(f"cannot read train config {path}: {e}") from e
+            text = path.read_bytes().decode("utf-8")
+        except OSError as e:
+            raise ConfigError(f"cannot read train config {path}: {e.strerror}") from e
+        except UnicodeDecodeError as e:
+            raise ConfigError(f"{path} is not UTF-8 text (byte {e.start})") from e
+        loaded = _yaml(text, str(path))
         if loaded is not None and not isinstance(loaded, dict):
             raise ConfigError(f"{path}: a train config is a mapping of keys to values")
         data = dict(loaded or {})
