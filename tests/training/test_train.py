@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import torch
 from episode_bags import EpisodeBag
+from mcap.reader import make_reader
 from safetensors.torch import load_file
 
 from audio_vla_core.data.dataset import EpisodeDataset
@@ -151,3 +152,23 @@ def test_an_existing_run_needs_resume_and_a_resume_keeps_its_config(cli, run, ba
     assert again.returncode == 2 and "already has checkpoints; pass --resume" in again.stderr
     changed = cli("train", "--resume", "--out", str(out), "--lr", "0.5")
     assert changed.returncode == 2 and "these differ from it: lr" in changed.stderr
+
+
+def test_a_damaged_chunk_is_left_out_with_one_warning_and_counted(cli, tmp_path):
+    folder = tmp_path / "bags" / "ep"
+    EpisodeBag(chunk_bytes=256 * 1024).write(folder)
+    path = next(folder.glob("*.mcap"))
+    with path.open("rb") as f:
+        chunk = sorted(make_reader(f).get_summary().chunk_indexes,
+                       key=lambda c: c.chunk_start_offset)[1]
+    data = bytearray(path.read_bytes())
+    data[chunk.chunk_start_offset + chunk.chunk_length // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+    result = cli("train", "--data", str(tmp_path / "bags"), "--out", str(tmp_path / "r"),
+                 "--steps", "1", "--batch-size", "2", "--device", "cpu",
+                 "--set", "val_fraction=0", "--set", "num_workers=0", "--set", "val_every=0")
+    assert result.returncode == 0, result.stderr[-3000:]
+    warnings = [line for line in result.stderr.splitlines() if "is damaged" in line]
+    assert len(warnings) == 1 and f"chunk 1 (byte {chunk.chunk_start_offset})" in warnings[0]
+    assert "1 damaged bag chunk(s) left out" in result.stdout
+

@@ -82,6 +82,9 @@ def _summary(result, device: str) -> str:
     lines = [f"trained steps {result.first_step} -> {result.step} in {result.seconds:.1f} s "
              f"({result.steps_per_s:.2f} steps/s) on {device}; {result.train_episodes} train / "
              f"{result.val_episodes} val episodes, {result.samples} training steps"]
+    if result.damaged_chunks:
+        lines.append(f"{result.damaged_chunks} damaged bag chunk(s) left out (see the warnings "
+                     f"above; `audio-vla bag check` lists them)")
     if result.loss is not None:
         lines.append(f"last loss {result.loss:.4f}")
     if result.val_l1:
