@@ -156,6 +156,23 @@ def test_without_a_summary_the_walk_finds_the_next_chunk_itself(tmp_path):
     assert len(messages_of(tmp_path / "ep")) == result.messages == kept
 
 
+def test_a_damaged_summary_is_found_by_its_crc_and_its_index_not_trusted(tmp_path):
+    folder = tmp_path / "ep"
+    path = write(folder)
+    data = path.read_bytes()
+    summary_start = struct.unpack_from("<Q", data, len(data) - 8 - 20)[0]
+    with path.open("rb") as f:  # a chunk index entry's start time: still parses, now wrong
+        entry = make_reader(f).get_summary().chunk_indexes[3]
+    at = data.index(struct.pack("<QQ", entry.message_start_time, entry.message_end_time),
+                    summary_start)
+    flip(path, at + 2)
+    walk = walk_file(path)
+    assert "summary CRC mismatch (its chunk index is not used)" in walk.problems
+    assert not walk.damaged and not walk.summary
+    assert main(["bag", "recover", str(folder)]) == 0
+    assert len(messages_of(folder)) == COUNT
+
+
 def test_a_second_recover_keeps_the_first_original(tmp_path):
     folder = tmp_path / "ep"
     path = write(folder)
@@ -191,6 +208,8 @@ def test_the_dataset_leaves_a_damaged_chunk_out_with_one_warning(tmp_path, caplo
      b"topics_with_message_count: [{topic_metadata: {name: /a}}]}",
      "topics_with_message_count[0].topic_metadata.type must be text, got NoneType"),
     (b"[" * 5000, "is not YAML"),
+    (b"rosbag2_bagfile_information: {duration: {nanoseconds: 1" + b"0" * 30 + b"}}",
+     "duration.nanoseconds must be in 0..2**63-1, got 1000"),
 ])
 def test_bag_info_on_bad_metadata_is_one_line(tmp_path, capsys, content, expected):
     folder = tmp_path / "ep"

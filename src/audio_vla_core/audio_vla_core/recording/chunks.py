@@ -210,6 +210,9 @@ class _Walker:
     def run(self) -> Iterator[ChunkReport]:
         walk = self.walk
         found = _summary_index(self.stream)
+        if found is not None and self.validate_crcs and not self._summary_crc_matches():
+            walk.problems.append("summary CRC mismatch (its chunk index is not used)")
+            found = None
         if found is not None:
             chunks, schemas, channels = found
             self.index = {c.chunk_start_offset: c for c in chunks}
@@ -261,8 +264,8 @@ class _Walker:
         else:
             if offset is not None:
                 walk.problems.append("has no footer (the recorder did not finish it)")
-        if not walk.summary and not any("footer" in p or "ends inside" in p
-                                        for p in walk.problems):
+        if not walk.summary and not any(word in p for p in walk.problems
+                                        for word in ("footer", "ends inside", "summary")):
             walk.problems.append("has no readable summary (chunk index)")
 
     def _read(self, offset: int, length: int) -> bytes:
@@ -369,20 +372,18 @@ class _Walker:
         expected = struct.unpack("<I", body)[0] if len(body) == 4 else 0
         if self.validate_crcs and expected and self.crc_valid and expected != self.crc:
             self.walk.problems.append("data section CRC mismatch (damage outside the chunks)")
-        if self.walk.summary and self.validate_crcs:
-            self._check_summary_crc()
 
-    def _check_summary_crc(self) -> None:
+    def _summary_crc_matches(self) -> bool:
+        """False only where the footer holds a summary CRC and the summary fails it."""
         footer = self._read(self.walk.size - _FOOTER_SIZE - len(MAGIC), _FOOTER_SIZE)
         if len(footer) != _FOOTER_SIZE or footer[0] != Opcode.FOOTER:
-            return
+            return True
         record = Footer.read(ReadDataStream(BytesIO(footer[_PREFIX.size:])))
-        if not record.summary_crc or not record.summary_start:
-            return
+        if not record.summary_crc or not 0 < record.summary_start < self.walk.size:
+            return True
         covered = self._read(record.summary_start,
                              self.walk.size - len(MAGIC) - 4 - record.summary_start)
-        if zlib.crc32(covered) != record.summary_crc:
-            self.walk.problems.append("summary CRC mismatch (its index may be wrong)")
+        return zlib.crc32(covered) == record.summary_crc
 
     def _resync(self, offset: int, why: str) -> int | None:
         """The next chunk after broken framing at ``offset``; what lies between is lost."""

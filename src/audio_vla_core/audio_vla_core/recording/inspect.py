@@ -51,10 +51,11 @@ def read_metadata(folder: Path) -> dict:
 
 def metadata_fields(doc: object, path: Path) -> dict:
     """The checked ``rosbag2_bagfile_information`` mapping of a parsed metadata document."""
-    def need(value: object, kind: type | tuple[type, ...], key: str) -> object:
+    def need(value: object, kind: type, key: str) -> object:
         if not isinstance(value, kind) or isinstance(value, bool) and kind is not bool:
-            raise BagError(f"{path}: {key} must be {_KINDS.get(kind, 'a mapping')}, "
-                           f"got {type(value).__name__}")
+            raise BagError(f"{path}: {key} must be {_KINDS[kind]}, got {type(value).__name__}")
+        if kind is int and not 0 <= value < 2**63:
+            raise BagError(f"{path}: {key} must be in 0..2**63-1, got {value}")
         return value
 
     info = need(doc, dict, "the document")
@@ -65,7 +66,7 @@ def metadata_fields(doc: object, path: Path) -> dict:
         need(section.get(field_name), int, f"{key}.{field_name}")
     need(meta.get("message_count"), int, "message_count")
     need(meta.get("storage_identifier"), str, "storage_identifier")
-    topics = need(meta.get("topics_with_message_count", []), list, "topics_with_message_count")
+    topics = need(meta.get("topics_with_message_count"), list, "topics_with_message_count")
     for n, entry in enumerate(topics):
         where = f"topics_with_message_count[{n}]"
         topic = need(need(entry, dict, where).get("topic_metadata"), dict,
@@ -82,7 +83,7 @@ def metadata_fields(doc: object, path: Path) -> dict:
 
 
 _METADATA_LIMIT = 16 * 2**20
-_KINDS = {dict: "a mapping", int: "an integer", str: "text", list: "a list"}
+_KINDS: dict[type, str] = {dict: "a mapping", int: "an integer", str: "text", list: "a list"}
 
 
 @dataclass
