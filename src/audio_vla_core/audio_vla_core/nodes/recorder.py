@@ -62,7 +62,7 @@ class RecorderConfig:
     # the episode (the writer holds each file's chunk index until the file ends).
     split_duration: float = 300.0
     # CRC32 of every chunk, as MCAP's own writer stores by default: `bag check`, `bag recover`
-    # and the dataset find a damaged chunk by it (about 2 % of a core at 56 MB/s).
+    # and the dataset find a damaged chunk by it (about 3 % of a core at 56 MB/s).
     chunk_crc: bool = True
     # The episode is refused below this, and stopped if the disk gets this full while recording.
     min_free_gb: float = 1.0
