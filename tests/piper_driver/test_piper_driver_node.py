@@ -20,6 +20,7 @@ from piper_driver.limits import JOINT_NAMES
 from piper_driver.nodes.messages import to_time
 from support.graph import Received
 from support.processes import wait_for
+from support.rates import WHOLE_GRAPH_RERUN
 
 PARAMS_FILE = Path(__file__).resolve().parents[2] / "ros2_ws" / "params" / "piper_driver.yaml"
 # Tests about something else must not have their commands dropped because a loaded machine
@@ -85,6 +86,7 @@ def chunk_msg(stamp: float, n: int, j4: Callable[[int], float]) -> JointTrajecto
     return msg
 
 
+@WHOLE_GRAPH_RERUN
 def test_joint_states_at_feedback_rate_and_commands_converge(piper_sim, piper_driver,
                                                              probe) -> None:
     sim = piper_sim()

@@ -18,6 +18,7 @@ from audio_vla_core.ros import qos
 from support.checkpoints import HIGH, LOW, tiny_checkpoint
 from support.graph import diagnostics_of
 from support.processes import wait_for
+from support.rates import WHOLE_GRAPH_RERUN
 
 BIN = Path(sys.executable).parent
 NAMES = ["joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "gripper"]
@@ -92,6 +93,7 @@ def start_policy(spawn, checkpoint: Path, *params: str):
     )
 
 
+@WHOLE_GRAPH_RERUN
 def test_chunks_on_the_25_hz_grid(spawn, probe, sensors, checkpoint):
     """A chunk every 2nd tick: on 2 shared cores the tiny model's forward (27 ms alone, 30-50 ms
     beside the sensor processes) does not reliably fit one 40 ms tick, but fits two."""
