@@ -213,6 +213,7 @@ def test_bus_reopens_after_the_device_vanishes_without_stale_commands(
     assert int(values["faults"]) >= 1 and dropped == 1
 
 
+@WHOLE_GRAPH_RERUN
 def test_garbage_frames_and_bad_commands_are_counted_and_logged(piper_sim, piper_driver,
                                                                 probe) -> None:
     sim = piper_sim("--garbage-hz", "20")
@@ -275,6 +276,7 @@ def test_enable_on_start_arms_the_executor_once_feedback_arrives(piper_sim, pipe
     assert sent[0].can_id == 0x471 and sent[0].data == bytes.fromhex("0702000000000000")
 
 
+@WHOLE_GRAPH_RERUN
 def test_observer_mode_publishes_leader_labels_and_never_commands(piper_sim, piper_driver,
                                                                   probe) -> None:
     sim = piper_sim("--leader", "--driver-info-hz", "0")
